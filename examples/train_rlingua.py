@@ -1,0 +1,206 @@
+"""RLingua on panda-gym: TD3 + HER that starts from an LLM-written controller (Chen et al. 2024).
+
+    python examples/train_rlingua.py                         # PandaReach, a few minutes on 2 CPU cores
+    python examples/train_rlingua.py --task PandaPush --total-steps 40000
+    python examples/train_rlingua.py --no-controller         # plain TD3+HER, same code path
+    python examples/train_rlingua.py --controller my_ctrl.py # a controller from `rlingua synthesize`
+
+Read top to bottom: env → controller → networks → buffers (+HER) → mixed collector → loss → loop.
+Outputs go to ``--out`` (default ``runs/<task>-<method>-s<seed>``): ``scalars/*.csv`` (TorchRL's
+CSVLogger), ``eval.csv``, ``checkpoint/`` (every ``--checkpoint-interval`` steps and at the end; resume
+with ``--resume``) and ``learning_curve.png``.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import time
+from pathlib import Path
+
+import torch
+from torchrl.checkpoint import Checkpoint, GlobalRNGState
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.objectives import SoftUpdate
+from torchrl.record.loggers import CSVLogger
+from tqdm import tqdm
+
+from torchrl_rlingua.collectors import DecayingBernoulliSelector, LLMMixedCollector
+from torchrl_rlingua.controllers import ControllerModule
+from torchrl_rlingua.data import GoalRelabel, GoalStore
+from torchrl_rlingua.envs import load_task_controller, make_task_env
+from torchrl_rlingua.evaluation import evaluate_policy
+from torchrl_rlingua.models import make_exploration_policy, make_td3_actor_critic
+from torchrl_rlingua.objectives import TD3BCLoss, sample_mixed_batch
+from torchrl_rlingua.plotting import plot_learning_curve
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--task", default="PandaReach")
+    p.add_argument("--total-steps", type=int, default=3000)
+    p.add_argument("--seed", type=int, default=0)
+    # RLingua (paper defaults for panda-gym)
+    p.add_argument("--p-llm", type=float, default=0.25, help="initial probability of acting with the controller")
+    p.add_argument("--lambda-annl", type=float, default=0.99995, help="per-step decay of that probability")
+    p.add_argument("--lambda-im", type=float, default=1.0, help="weight of the imitation term")
+    p.add_argument("--controller", default=None, help="controller .py file (default: the task's shipped one)")
+    p.add_argument("--no-controller", action="store_true", help="plain TD3(+HER): p_llm = 0, lambda_im = 0")
+    p.add_argument("--critic-uses-controller-data", action="store_true")
+    # TD3, stable-baselines3 defaults except gamma
+    p.add_argument("--gamma", type=float, default=0.975)
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--batch-size", type=int, default=256)
+    p.add_argument("--tau", type=float, default=0.005)
+    p.add_argument("--policy-delay", type=int, default=2)
+    p.add_argument("--learning-starts", type=int, default=100)
+    p.add_argument("--buffer-size", type=int, default=1_000_000)
+    p.add_argument("--exploration-noise", type=float, default=0.1)
+    p.add_argument("--her-ratio", type=float, default=0.8, help="fraction of relabelled goals (0 disables HER)")
+    p.add_argument("--frames-per-batch", type=int, default=50, help="env steps between bursts of updates")
+    p.add_argument("--utd", type=float, default=1.0, help="gradient updates per env step")
+    # bookkeeping
+    p.add_argument("--eval-interval", type=int, default=1000)
+    p.add_argument("--eval-episodes", type=int, default=50)
+    p.add_argument("--checkpoint-interval", type=int, default=10_000)
+    p.add_argument("--out", default=None)
+    p.add_argument("--resume", action="store_true", help="continue from <out>/checkpoint")
+    p.add_argument("--stop-after", type=int, default=None,
+                   help="checkpoint and stop after this many env steps (time-limited jobs); resume with --resume")
+    p.add_argument("--no-progress", action="store_true")
+    return p.parse_args(argv)
+
+
+def main(argv=None) -> dict:
+    args = parse_args(argv)
+    method = "td3" if args.no_controller else "rlingua"
+    out = Path(args.out or f"runs/{args.task}-{method}-s{args.seed}")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(vars(args), indent=2))
+    torch.manual_seed(args.seed)
+    torch.set_num_threads(1)  # small MLPs: threads cost more than they give on 2 cores
+
+    # Env and controller. --no-controller keeps the controller in the loop with p = 0, so both
+    # methods run the same code.
+    env = make_task_env(args.task, seed=args.seed)
+    controller = ControllerModule(load_task_controller(args.task, args.controller),
+                                  env.observation_layout, env.action_layout)
+    p_llm, lambda_im = (0.0, 0.0) if args.no_controller else (args.p_llm, args.lambda_im)
+    selector = DecayingBernoulliSelector(p_llm, args.lambda_annl)
+
+    # Networks: deterministic actor with Gaussian exploration noise, twin critics.
+    actor, critic = make_td3_actor_critic(env)
+    policy = make_exploration_policy(actor, env.action_spec, sigma=args.exploration_noise)
+
+    # Two buffers, R_LLM and R_RL. Goal envs relabel with HER from a goal store shared by both,
+    # so relabelled goals come from the whole episode even though the buffers split it.
+    capacity = min(args.buffer_size, args.total_steps)
+    goal_store = None
+    transform = None
+    if args.her_ratio > 0 and getattr(env, "goal_reward_fn", None) is not None:
+        goal_store = GoalStore(2 * capacity, env.observation_spec["desired_goal"].shape[-1])
+        transform = GoalRelabel(goal_store, env.goal_reward_fn, env.goal_success_fn, her_ratio=args.her_ratio)
+
+    def make_buffer():
+        return TensorDictReplayBuffer(storage=LazyTensorStorage(capacity), transform=transform)
+
+    llm_buffer, rl_buffer = make_buffer(), make_buffer()
+    collector = LLMMixedCollector(
+        lambda: make_task_env(args.task, seed=args.seed), policy, controller, selector,
+        frames_per_batch=args.frames_per_batch, total_frames=args.total_steps,
+        llm_buffer=llm_buffer, rl_buffer=rl_buffer, goal_store=goal_store,
+    )
+    collector.set_seed(args.seed)
+
+    # Loss: TD3 on R_RL + lambda_im * MSE(pi(s), a_controller) on R_LLM.
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=lambda_im,
+                     critic_uses_controller_data=args.critic_uses_controller_data)
+    loss.make_value_estimator(gamma=args.gamma)
+    target_update = SoftUpdate(loss, tau=args.tau)
+    optim_actor = torch.optim.Adam(loss.actor_network_params.values(True, True), lr=args.lr)
+    optim_critic = torch.optim.Adam(loss.qvalue_network_params.values(True, True), lr=args.lr)
+
+    logger = CSVLogger(exp_name="scalars", log_dir=str(out))
+    checkpoint = Checkpoint(loss=loss, collector=collector, llm_buffer=llm_buffer, rl_buffer=rl_buffer,
+                            optim_actor=optim_actor, optim_critic=optim_critic, rng=GlobalRNGState())
+    progress = {"updates": 0, "evals": []}
+    if args.resume:
+        checkpoint.load(out / "checkpoint")
+        progress = json.loads((out / "progress.json").read_text())
+
+    eval_env = make_task_env(args.task, seed=args.seed + 10_000)
+    frames, started = collector.frames, time.time()
+    next_eval = (frames // args.eval_interval + 1) * args.eval_interval
+    next_checkpoint = (frames // args.checkpoint_interval + 1) * args.checkpoint_interval
+    bar = tqdm(total=args.total_steps, initial=frames, disable=args.no_progress, unit="step")
+
+    def evaluate(step: int) -> None:
+        result = evaluate_policy(eval_env, actor, args.eval_episodes)
+        progress["evals"].append({"step": step, "success": result.success_rate, "return": result.mean_return,
+                                  "wall_time": time.time() - started, "p": collector.p})
+        logger.log_scalar("eval/success", result.success_rate, step=step)
+        bar.set_postfix(p=f"{collector.p:.3f}", success=f"{result.success_rate:.2f}")
+
+    def save() -> None:
+        checkpoint.save(out / "checkpoint")
+        (out / "progress.json").write_text(json.dumps(progress))
+
+    stop_at = frames + args.stop_after if args.stop_after else None
+    for batch in collector:
+        n = batch.numel()
+        frames += n
+        bar.update(n)
+        if frames >= args.learning_starts:
+            for _ in range(int(n * args.utd)):
+                td = sample_mixed_batch(rl_buffer, llm_buffer, args.batch_size)
+                loss_q, _ = loss.value_loss(td)
+                optim_critic.zero_grad()
+                loss_q.backward()
+                optim_critic.step()
+                progress["updates"] += 1
+                if progress["updates"] % args.policy_delay == 0:
+                    loss_a, meta = loss.actor_loss(td)
+                    optim_actor.zero_grad()
+                    loss_a.backward()
+                    optim_actor.step()
+                    target_update.step()
+            logger.log_scalar("train/loss_qvalue", loss_q.item(), step=frames)
+        logger.log_scalar("train/p_llm", collector.p, step=frames)
+        logger.log_scalar("train/from_controller", batch["from_controller"].float().mean().item(), step=frames)
+        if frames >= next_eval:
+            evaluate(frames)
+            next_eval += args.eval_interval
+        if frames >= next_checkpoint:
+            save()
+            next_checkpoint += args.checkpoint_interval
+        if stop_at is not None and frames >= stop_at:
+            break
+    finished = frames >= args.total_steps
+    if finished and (not progress["evals"] or progress["evals"][-1]["step"] != frames):
+        evaluate(frames)
+    bar.close()
+    save()
+    collector.shutdown()
+    if not finished:
+        print(json.dumps({"stopped_at": frames, "resume_with": "--resume", "out": str(out)}))
+        return {"frames": frames, "finished": False, "out": str(out)}
+
+    write_eval_csv(out / "eval.csv", progress["evals"])
+    plot_learning_curve(out / "eval.csv", out / "learning_curve.png", title=f"{args.task} ({method})")
+    summary = {"final_success": progress["evals"][-1]["success"], "frames": frames, "finished": True,
+               "steps_per_second": frames / max(time.time() - started, 1e-9), "out": str(out),
+               "controller_failures": controller.failures, "routed_llm": collector.router.routed_llm,
+               "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames}
+    print(json.dumps(summary))
+    return summary
+
+
+def write_eval_csv(path: Path, evals: list[dict]) -> None:
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=["step", "success", "return", "wall_time", "p"])
+        writer.writeheader()
+        writer.writerows(evals)
+
+
+if __name__ == "__main__":
+    main()

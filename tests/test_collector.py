@@ -1,0 +1,103 @@
+import functools
+import math
+
+import pytest
+import torch
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from conftest import make_buffers, make_small_policy
+from torchrl_rlingua.collectors import DecayingBernoulliSelector, LLMMixedCollector
+from torchrl_rlingua.controllers import ControllerModule
+from torchrl_rlingua.controllers.panda import PANDA_CONTROLLERS
+from torchrl_rlingua.data import GoalStore
+from torchrl_rlingua.envs import make_panda_env
+from torchrl_rlingua.evaluation import evaluate_policy
+
+make_reach = functools.partial(make_panda_env, "PandaReach")
+
+
+def build(p0, decay=1.0, total=300, fpb=100, goal_store=None, **kwargs):
+    env = make_reach(seed=0)
+    actor, _, policy = make_small_policy(env)
+    controller = ControllerModule(PANDA_CONTROLLERS["PandaReach"], env.observation_layout, env.action_layout)
+    llm, rl = make_buffers(goal_store=goal_store)
+    selector = DecayingBernoulliSelector(p0, decay)
+    collector = LLMMixedCollector(make_reach, policy, controller, selector, frames_per_batch=fpb, total_frames=total,
+                                  llm_buffer=llm, rl_buffer=rl, goal_store=goal_store, **kwargs)
+    return collector, llm, rl, actor, env
+
+
+def collect_all(collector):
+    batches = [b.clone() for b in collector]
+    return torch.cat([b.reshape(-1) for b in batches])
+
+
+@pytest.mark.parametrize("p0", [0.0, 1.0])
+def test_extreme_probabilities_route_everything_to_one_buffer(p0):
+    collector, llm, rl, _, _ = build(p0)
+    data = collect_all(collector)
+    assert data.shape[0] == 300
+    assert data["from_controller"].shape == (300, 1)
+    assert bool(data["from_controller"].all()) == (p0 == 1.0)
+    assert (len(llm), len(rl)) == ((300, 0) if p0 == 1.0 else (0, 300))
+
+
+def test_quarter_probability_routes_binomially_and_flags_match_buffers():
+    collector, llm, rl, _, _ = build(0.25, total=2000, fpb=200)
+    data = collect_all(collector)
+    n_llm = int(data["from_controller"].sum())
+    sd = math.sqrt(2000 * 0.25 * 0.75)
+    assert abs(n_llm - 500) < 4 * sd
+    assert len(llm) == n_llm and len(llm) + len(rl) == 2000
+    assert llm[:]["from_controller"].all() and not rl[:]["from_controller"].any()
+    # Stored transitions are the collected ones: the controller's actions are its own, unnoised.
+    stored = llm[:]
+    expected = ((stored["desired_goal"] - stored["observation"][:, :3]) / 0.05).clamp(-1, 1)
+    torch.testing.assert_close(stored["action"], expected, atol=1e-5, rtol=0)
+
+
+def test_p_decays_per_env_step_in_process():
+    collector, llm, rl, _, _ = build(0.9, decay=0.995, total=400, fpb=400)
+    data = collect_all(collector)
+    flags = data["from_controller"].float().squeeze(-1)
+    assert collector.p == pytest.approx(0.9 * 0.995**400)
+    # Per-step decay: the controller acts far more often in the first quarter than in the last.
+    first, last = flags[:100].mean(), flags[-100:].mean()
+    assert first > 0.6 and last < 0.35, (first, last)
+
+
+def test_evaluation_never_uses_the_controller():
+    collector, _, _, actor, env = build(1.0, total=100)
+    calls = []
+    original = collector.controller.forward
+    collector.controller.forward = lambda td: calls.append(1) or original(td)
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = collector.policy(env.reset())
+    assert not calls and not td["from_controller"].any()
+    evaluate_policy(env, collector.policy, episodes=1)
+    assert not calls
+
+
+def test_her_mode_holds_episodes_until_they_end():
+    store = GoalStore(10_000, 3)
+    collector, llm, rl, _, _ = build(0.25, total=120, fpb=60, goal_store=store)
+    data = collect_all(collector)
+    done = data["next", "done"].squeeze(-1)
+    finished = int(torch.nonzero(done).max()) + 1 if done.any() else 0
+    assert len(llm) + len(rl) == finished
+    assert collector.router.pending_frames == 120 - finished
+    assert int(store.count) == finished
+
+
+def test_multiprocess_collection_routes_correctly():
+    collector, llm, rl, _, _ = build(0.5, decay=0.999, total=400, fpb=100, num_collectors=2, sync=True)
+    try:
+        data = collect_all(collector)
+    finally:
+        collector.shutdown()
+    assert data.shape[0] == 400
+    n_llm = int(data["from_controller"].sum())
+    assert len(llm) == n_llm and len(rl) == 400 - n_llm
+    assert abs(n_llm - 0.5 * 400 * 0.85) < 60  # p decays 0.5 → 0.34 over the run (per batch)
+    assert llm[:]["from_controller"].all() and not rl[:]["from_controller"].any()
+    assert collector.p == pytest.approx(0.5 * 0.999**400)

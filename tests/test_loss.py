@@ -1,0 +1,136 @@
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.objectives import SoftUpdate
+from torchrl.objectives import TD3BCLoss as OfflineTD3BCLoss
+
+from conftest import make_small_policy
+from torchrl_rlingua.envs import make_panda_env
+from torchrl_rlingua.objectives import ImitationLoss, TD3BCLoss, sample_mixed_batch
+
+
+def fake_batch(n=64, obs_dim=6, goal_dim=3, act_dim=3):
+    def part():
+        return TensorDict(
+            observation=torch.randn(n, obs_dim), desired_goal=torch.randn(n, goal_dim),
+            action=torch.rand(n, act_dim) * 2 - 1,
+            next=TensorDict(observation=torch.randn(n, obs_dim), desired_goal=torch.randn(n, goal_dim),
+                            reward=-torch.ones(n, 1), done=torch.zeros(n, 1, dtype=torch.bool),
+                            terminated=torch.zeros(n, 1, dtype=torch.bool), batch_size=[n]),
+            batch_size=[n])
+
+    td = part()
+    td["controller"] = part()
+    return td
+
+
+@pytest.fixture
+def nets():
+    env = make_panda_env("PandaReach", seed=0)
+    actor, critic, _ = make_small_policy(env)
+    return env, actor, critic
+
+
+def test_is_not_torchrl_offline_td3bc(nets):
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec)
+    assert not isinstance(loss, OfflineTD3BCLoss)
+    assert "offline" in TD3BCLoss.__doc__
+
+
+def test_outputs_the_three_losses_separately(nets):
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=2.0)
+    loss.make_value_estimator(gamma=0.975)
+    out = loss(fake_batch())
+    for key in ("loss_actor", "loss_qvalue", "loss_imitation"):
+        assert out[key].shape == () and torch.isfinite(out[key])
+    td = fake_batch()
+    with torch.no_grad():
+        pred = actor(td["controller"].select("observation", "desired_goal"))["action"]
+    expected = 2.0 * (pred - td["controller", "action"]).pow(2).sum(-1).mean()
+    torch.testing.assert_close(loss(td)["loss_imitation"].detach(), expected)
+
+
+def test_imitation_gradient_pulls_the_actor_and_leaves_the_critic_alone(nets):
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=1.0)
+    td = fake_batch()
+    imitation = loss.imitation_loss(td)
+    imitation.backward()
+    actor_grads = [p.grad for p in loss.actor_network_params.values(True, True)]
+    critic_grads = [p.grad for p in loss.qvalue_network_params.values(True, True)]
+    assert all(g is not None and g.abs().sum() > 0 for g in actor_grads)
+    assert all(g is None or g.abs().sum() == 0 for g in critic_grads)
+
+    # A few steps on the imitation term alone bring pi(s) to the controller's actions.
+    optim = torch.optim.Adam(loss.actor_network_params.values(True, True), lr=1e-2)
+    before = loss.imitation_loss(td).item()
+    for _ in range(200):
+        optim.zero_grad()
+        loss.imitation_loss(td).backward()
+        optim.step()
+    assert loss.imitation_loss(td).item() < 0.3 * before
+
+
+@pytest.mark.parametrize("uses_ctrl", [False, True])
+def test_critic_data_option(nets, uses_ctrl):
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, critic_uses_controller_data=uses_ctrl)
+    loss.make_value_estimator(gamma=0.975)
+    td = fake_batch()
+    torch.manual_seed(1)  # the same target-policy noise for both calls
+    base, _ = loss.value_loss(td)
+    # Make the controller batch wildly different: the critic loss changes only if it is used.
+    td["controller", "next", "reward"] = torch.full((64, 1), 100.0)
+    torch.manual_seed(1)
+    changed, meta = loss.value_loss(td)
+    assert (not torch.isclose(base, changed)) == uses_ctrl
+    assert meta["td_error"].shape[-1] == 64
+
+
+def test_works_with_soft_update_and_td_lambda(nets):
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec)
+    loss.make_value_estimator(gamma=0.9)
+    updater = SoftUpdate(loss, tau=0.5)
+    target_before = loss.target_actor_network_params.clone()
+    opt = torch.optim.Adam(loss.actor_network_params.values(True, True), lr=1e-2)
+    loss_a, meta = loss.actor_loss(fake_batch())
+    assert "loss_imitation" in meta
+    loss_a.backward()
+    opt.step()
+    updater.step()
+    assert (loss.target_actor_network_params != target_before).any()
+
+
+def test_missing_controller_batch_gives_zero_imitation(nets):
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec)
+    loss.make_value_estimator(gamma=0.975)
+    out = loss(fake_batch().exclude("controller"))
+    assert out["loss_imitation"] == 0
+
+
+def test_imitation_loss_composes_with_another_loss(nets):
+    env, actor, _ = nets
+    imitation = ImitationLoss(actor, lambda_im=0.5)
+    td = fake_batch()
+    out = imitation(td)
+    out["loss_imitation"].backward()
+    assert next(actor.parameters()).grad is not None  # shares the actor's parameters
+
+
+def test_sample_mixed_batch_falls_back_to_controller_data():
+    from conftest import make_buffers
+
+    llm, rl = make_buffers(capacity=100)
+    with pytest.raises(RuntimeError, match="empty"):
+        sample_mixed_batch(rl, llm, 8)
+    data = fake_batch(10).exclude("controller")
+    llm.extend(data.clone())
+    batch = sample_mixed_batch(rl, llm, 8)
+    assert batch.shape == (8,) and batch["controller"].shape == (8,)
+    rl.extend(data.clone())
+    llm.empty()
+    assert "controller" not in sample_mixed_batch(rl, llm, 8).keys()

@@ -1,0 +1,40 @@
+import math
+
+import pytest
+import torch
+
+from torchrl_rlingua.collectors import DecayingBernoulliSelector
+
+
+def test_decay_matches_repeated_multiplication():
+    sel = DecayingBernoulliSelector(0.25, 0.99)
+    p = 0.25
+    for _ in range(300):
+        sel.step(1)
+        p *= 0.99
+    assert sel.p == pytest.approx(p, rel=1e-9)
+    sel.step(700)
+    assert sel.p == pytest.approx(0.25 * 0.99**1000, rel=1e-9)
+
+
+def test_p_min_floor_and_sampling_rate():
+    sel = DecayingBernoulliSelector(0.5, 0.9, p_min=0.1)
+    sel.step(1000)
+    assert sel.p == pytest.approx(0.1)
+    draws = sel.sample((20_000, 1))
+    assert draws.dtype == torch.bool and draws.shape == (20_000, 1)
+    assert abs(draws.float().mean().item() - 0.1) < 4 * math.sqrt(0.1 * 0.9 / 20_000)
+
+
+def test_state_dict_round_trip():
+    a = DecayingBernoulliSelector(0.25, 0.99995)
+    a.step(12_345)
+    b = DecayingBernoulliSelector(0.25, 0.99995)
+    b.load_state_dict(a.state_dict())
+    assert b.p == a.p and int(b.frames) == 12_345
+
+
+@pytest.mark.parametrize("kwargs", [dict(p0=1.5, decay=0.9), dict(p0=0.5, decay=0.0), dict(p0=0.2, decay=0.9, p_min=0.3)])
+def test_bad_config_is_refused(kwargs):
+    with pytest.raises(ValueError):
+        DecayingBernoulliSelector(**kwargs)

@@ -1,0 +1,60 @@
+"""End-to-end runs of examples/train_rlingua.py (small budgets)."""
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+import torch
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_script():
+    spec = importlib.util.spec_from_file_location("train_rlingua", ROOT / "examples" / "train_rlingua.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def load_buffer(run: Path, name: str, capacity: int = 400):
+    folder = next((run / "checkpoint" / "components").glob(f"*-{name}"))
+    rb = TensorDictReplayBuffer(storage=LazyTensorStorage(capacity))
+    rb.loads(folder)
+    return rb
+
+
+def test_checkpoint_then_resume_continues_buffers_and_selector(tmp_path):
+    train = load_script()
+    args = ["--total-steps", "400", "--eval-interval", "200", "--eval-episodes", "2", "--learning-starts", "50",
+            "--batch-size", "32", "--out", str(tmp_path), "--no-progress", "--lambda-annl", "0.999"]
+    first = train.main(args + ["--stop-after", "200"])
+    assert first == {"frames": 200, "finished": False, "out": str(tmp_path)}
+    llm_a, rl_a = load_buffer(tmp_path, "llm_buffer"), load_buffer(tmp_path, "rl_buffer")
+    progress_a = json.loads((tmp_path / "progress.json").read_text())
+
+    second = train.main(args + ["--resume"])
+    assert second["finished"] and second["frames"] == 400
+    llm_b, rl_b = load_buffer(tmp_path, "llm_buffer"), load_buffer(tmp_path, "rl_buffer")
+    # The resumed run kept every stored transition and appended new ones after them.
+    for a, b in ((llm_a, llm_b), (rl_a, rl_b)):
+        assert len(b) > len(a) > 0
+        torch.testing.assert_close(a[:]["observation"], b[: len(a)]["observation"])
+    # Nothing lost: the episode interrupted by the stop was flushed at resume, only the last is in flight.
+    assert len(llm_b) + len(rl_b) + second["pending"] == 400
+    assert (second["routed_llm"], second["routed_rl"]) == (len(llm_b), len(rl_b))
+    progress_b = json.loads((tmp_path / "progress.json").read_text())
+    assert progress_b["updates"] > progress_a["updates"]
+    p_a = progress_a["evals"][-1]["p"]
+    p_b = progress_b["evals"][-1]["p"]
+    assert p_a == pytest.approx(0.25 * 0.999**200, rel=1e-6)
+    assert p_b == pytest.approx(0.25 * 0.999**400, rel=1e-6)
+    assert (tmp_path / "learning_curve.png").stat().st_size > 1000
+
+
+def test_short_training_run_solves_reach(tmp_path):
+    summary = load_script().main(["--total-steps", "1500", "--eval-interval", "500", "--eval-episodes", "20",
+                                  "--out", str(tmp_path), "--no-progress", "--seed", "1"])
+    assert summary["final_success"] >= 0.8
+    rows = (tmp_path / "eval.csv").read_text().splitlines()
+    assert rows[0] == "step,success,return,wall_time,p" and len(rows) == 4

@@ -1,0 +1,142 @@
+"""`LLMMixedCollector`: RLingua's mixed rollouts on any TorchRL collector backend."""
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import Callable, Iterator
+
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase, TensorDictSequential
+from torchrl.collectors import BaseCollector, Collector
+from torchrl.data import ReplayBuffer
+
+from ..controllers.module import ControllerModule
+from ..data.her import GoalStore
+from .mixer import ControllerMixer
+from .router import TransitionRouter
+from .selector import DecayingBernoulliSelector
+
+
+class LLMMixedCollector(BaseCollector):
+    """Collects with ``policy`` or, with probability ``selector.p`` per env step, with ``controller``.
+
+    The controller's transitions go to ``llm_buffer`` (the paper's R_LLM) and the policy's to
+    ``rl_buffer`` (R_RL); every transition also carries ``"from_controller" bool[..., 1]``.
+    Iteration yields the collected batches (shape ``[*env_batch, T]``, as the wrapped TorchRL
+    collector yields them) after they have been routed, so stock trainers and plain loops both work.
+    Don't also give the batches to a trainer's replay-buffer hook: they are already stored.
+
+    Internally the policy becomes ``TensorDictSequential(policy, ControllerMixer(controller, selector))``
+    and runs in a stock :class:`torchrl.collectors.Collector`, so ``backend=``,
+    ``num_collectors=`` and every other ``Collector`` keyword work; routing happens in the main process.
+
+    Decay of p: with the in-process backend p decays after every env step, exactly as in the
+    paper. With multi-process collection the workers' p is refreshed once per batch (the
+    main-process selector advances by the batch's frames and is pushed with the policy weights),
+    so keep ``frames_per_batch`` small against the decay horizon (``1 / (1 - decay)`` steps).
+
+    Args:
+        create_env_fn: env or env factory, as for ``Collector``.
+        policy: the exploration policy (actor followed by its noise module); writes ``"action"``.
+        controller: a :class:`ControllerModule`, or a TensorDict-in/TensorDict-out module
+            (wrapped in a ``ControllerModule``).
+        selector: the decaying probability of acting with the controller.
+        frames_per_batch, total_frames: as for ``Collector``.
+        llm_buffer, rl_buffer: the two :class:`~torchrl.data.TensorDictReplayBuffer` s.
+        goal_store: for hindsight relabelling; whole episodes' achieved goals are written there
+            (see :mod:`torchrl_rlingua.data.her`) and transitions are routed when their episode ends.
+        flag_key: name of the provenance flag.
+        **collector_kwargs: passed to :class:`torchrl.collectors.Collector`.
+    """
+
+    def __init__(self, create_env_fn, policy: TensorDictModuleBase, controller: ControllerModule | Callable,
+                 selector: DecayingBernoulliSelector, *, frames_per_batch: int, total_frames: int = -1,
+                 llm_buffer: ReplayBuffer, rl_buffer: ReplayBuffer, goal_store: GoalStore | None = None,
+                 flag_key: str = "from_controller", **collector_kwargs):
+        super().__init__()
+        if "replay_buffer" in collector_kwargs:
+            raise TypeError("LLMMixedCollector writes to llm_buffer and rl_buffer itself: don't pass replay_buffer")
+        if not isinstance(controller, ControllerModule):
+            controller = ControllerModule(controller, td_in_out=True)
+        self.controller, self.selector = controller, selector
+        in_process = collector_kwargs.get("num_collectors") is None and collector_kwargs.get("backend", "direct") == "direct"
+        self.mixer = ControllerMixer(controller, selector, flag_key=flag_key, advance_per_step=in_process)
+        self.policy = TensorDictSequential(policy, self.mixer)
+        self.router = TransitionRouter(llm_buffer, rl_buffer, flag_key=flag_key, goal_store=goal_store)
+        self.llm_buffer, self.rl_buffer, self.goal_store = llm_buffer, rl_buffer, goal_store
+        self.in_process = in_process
+        self._inner = Collector(create_env_fn, self.policy, frames_per_batch=frames_per_batch,
+                                total_frames=total_frames, **collector_kwargs)
+        self.total_frames = self._inner.total_frames
+        self.requested_frames_per_batch = self._inner.requested_frames_per_batch
+        self.frames_per_batch = frames_per_batch
+        self.init_random_frames = getattr(self._inner, "init_random_frames", 0) or 0
+        self.frames = 0
+        self._flush_before_next_batch = False
+        # The collector's construction probes the policy once: undo its effect on the schedule.
+        self.selector.set_frames(0)
+
+    @property
+    def inner(self) -> BaseCollector:
+        """The wrapped TorchRL collector."""
+        return self._inner
+
+    def iterator(self) -> Iterator[TensorDictBase]:
+        if self._flush_before_next_batch:
+            self.router.flush()
+            self._flush_before_next_batch = False
+        for batch in self._inner:
+            self.router.route(batch)
+            self.frames += batch.numel()
+            if self.in_process:
+                self.selector.set_frames(self.frames)
+            else:
+                self.selector.step(batch.numel())
+                self._inner.update_policy_weights_()
+            yield batch
+
+    @property
+    def p(self) -> float:
+        """Current probability of acting with the controller."""
+        return self.selector.p
+
+    def update_policy_weights_(self, *args, **kwargs) -> None:
+        self._inner.update_policy_weights_(*args, **kwargs)
+
+    def set_seed(self, seed: int, static_seed: bool = False) -> int:
+        return self._inner.set_seed(seed, static_seed=static_seed)
+
+    def shutdown(self, timeout: float | None = None, close_env: bool = True, raise_on_error: bool = True) -> None:
+        self._inner.shutdown(timeout=timeout, close_env=close_env, raise_on_error=raise_on_error)
+
+    def getattr_rb(self, attr: str):
+        return getattr(self.rl_buffer, attr)
+
+    def state_dict(self) -> OrderedDict:
+        """Inner collector, selector, controller failure counts, router counts and pending episodes.
+
+        The replay buffers are not included: save them with ``dumps`` (see
+        :func:`torchrl_rlingua.checkpoint.save_checkpoint`).
+        """
+        return OrderedDict(
+            inner=self._inner.state_dict(),
+            selector=self.selector.state_dict(),
+            controller=self.controller.state_dict(),
+            router=self.router.state_dict(),
+            frames=self.frames,
+        )
+
+    def load_state_dict(self, state_dict: OrderedDict) -> None:
+        self._inner.load_state_dict(state_dict["inner"])
+        self.controller.load_state_dict(state_dict["controller"])
+        self.router.load_state_dict(state_dict["router"])
+        self.frames = int(state_dict["frames"])
+        # The env restarts on resume, so the episodes that were in flight end. They are written at
+        # the next iteration, not now: the buffers may be restored after this collector.
+        self._flush_before_next_batch = True
+        self.selector.load_state_dict(state_dict["selector"])
+        if not self.in_process:
+            self._inner.update_policy_weights_()
+
+    def __repr__(self) -> str:
+        return (f"{type(self).__name__}(p={self.p:.4f}, frames={self.frames}, routed_llm={self.router.routed_llm}, "
+                f"routed_rl={self.router.routed_rl}, inner={type(self._inner).__name__})")

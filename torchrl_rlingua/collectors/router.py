@@ -1,0 +1,94 @@
+"""`TransitionRouter`: writes each collected transition to exactly one of two replay buffers."""
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torch import nn
+from torchrl.data import ReplayBuffer
+
+from ..data.her import HER_END, HER_INDEX, GoalStore
+
+TRAJ_IDS = ("collector", "traj_ids")
+MASK = ("collector", "mask")
+
+
+class TransitionRouter(nn.Module):
+    """Splits collected batches by a provenance flag: controller steps to ``llm_buffer``, the rest to ``rl_buffer``.
+
+    Without a goal store, every transition is written as soon as it is collected. With one
+    (hindsight relabelling), steps are held per trajectory until the episode ends; the whole
+    episode's achieved goals then go to the store and each step, tagged with
+    ``("her", "index")`` / ``("her", "end")``, to its buffer. Episodes still running are
+    counted in :attr:`pending_frames` and kept in :meth:`state_dict`; :meth:`flush` writes them as
+    truncated episodes (the collector does so when it is restored, since the env restarts).
+    """
+
+    def __init__(self, llm_buffer: ReplayBuffer, rl_buffer: ReplayBuffer, *, flag_key: str = "from_controller",
+                 goal_store: GoalStore | None = None, achieved_goal_key=("next", "achieved_goal")):
+        super().__init__()
+        self.llm_buffer, self.rl_buffer = llm_buffer, rl_buffer
+        self.flag_key = flag_key
+        self.goal_store = goal_store
+        self.achieved_goal_key = achieved_goal_key
+        self.routed_llm = 0
+        self.routed_rl = 0
+        self._pending: dict[int, list[TensorDictBase]] = {}
+
+    @property
+    def pending_frames(self) -> int:
+        return sum(part.shape[0] for parts in self._pending.values() for part in parts)
+
+    def route(self, batch: TensorDictBase) -> None:
+        """Route a collected batch of any shape ``[..., T]`` (time last, as collectors yield)."""
+        flat = batch.reshape(-1)
+        if MASK in flat.keys(include_nested=True):
+            flat = flat[flat.get(MASK).reshape(-1)]
+        if self.flag_key not in flat.keys():
+            raise KeyError(f"collected batch has no {self.flag_key!r} entry: is the ControllerMixer in the policy?")
+        if self.goal_store is None:
+            self._write(flat)
+            return
+        traj_ids = flat.get(TRAJ_IDS).reshape(-1)
+        for tid in torch.unique(traj_ids).tolist():
+            part = flat[traj_ids == tid]
+            self._pending.setdefault(tid, []).append(part)
+            if bool(part[-1].get(("next", "done")).any()):
+                self._write_episode(tid)
+
+    def flush(self) -> None:
+        """Write every incomplete episode as if it had been truncated now."""
+        for tid in list(self._pending):
+            self._write_episode(tid)
+
+    def _write_episode(self, tid: int) -> None:
+        episode = torch.cat(self._pending.pop(tid), 0)
+        index, end = self.goal_store.write_episode(episode.get(self.achieved_goal_key), tid)
+        episode.set(HER_INDEX, index)
+        episode.set(HER_END, end)
+        self._write(episode)
+
+    def _write(self, flat: TensorDictBase) -> None:
+        flag = flat.get(self.flag_key).reshape(-1).bool()
+        n_llm = int(flag.sum())
+        # An empty selection would still report numel() == 1, so test the counts instead.
+        if n_llm:
+            self.llm_buffer.extend(flat[flag])
+        if n_llm < flat.shape[0]:
+            self.rl_buffer.extend(flat[~flag])
+        self.routed_llm += n_llm
+        self.routed_rl += flat.shape[0] - n_llm
+
+    def get_extra_state(self) -> dict:
+        # Plain dicts, so that any checkpoint format can hold them.
+        pending = {}
+        for tid, parts in self._pending.items():
+            episode = torch.cat(parts, 0)
+            pending[str(tid)] = {"length": episode.shape[0], "data": episode.to_dict()}
+        return {"routed_llm": self.routed_llm, "routed_rl": self.routed_rl, "pending": pending}
+
+    def set_extra_state(self, state: dict) -> None:
+        self.routed_llm, self.routed_rl = int(state["routed_llm"]), int(state["routed_rl"])
+        self._pending = {
+            int(tid): [TensorDict(entry["data"], batch_size=[int(entry["length"])])]
+            for tid, entry in state.get("pending", {}).items()
+        }

@@ -1,0 +1,62 @@
+"""The decaying Bernoulli switch between the LLM controller and the learnt policy."""
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+
+class DecayingBernoulliSelector(nn.Module):
+    """Probability of acting with the controller, decaying per env step: ``p = max(p_min, p0 · decay^frames)``.
+
+    The paper's annealing ``p ← λ_annl · p`` applied once per env step is exactly this closed form.
+    The schedule lives in registered buffers, so it is part of ``state_dict()`` and travels with
+    TorchRL's policy-weight synchronisation to multi-process collectors.
+
+    Args:
+        p0: initial probability (the paper's ``p_llm``: 0.25).
+        decay: per-step factor (the paper's ``λ_annl``: 0.99995 on panda-gym, 0.999999 on RLBench).
+        p_min: floor of the probability.
+
+    Example:
+        >>> sel = DecayingBernoulliSelector(0.25, 0.99995)
+        >>> sel.step(10_000); round(sel.p, 4)
+        0.1516
+        >>> sel.sample((4, 1)).dtype
+        torch.bool
+    """
+
+    def __init__(self, p0: float, decay: float, p_min: float = 0.0):
+        super().__init__()
+        if not 0.0 <= p0 <= 1.0:
+            raise ValueError(f"p0 must be in [0, 1], got {p0}")
+        if not 0.0 < decay <= 1.0:
+            raise ValueError(f"decay must be in (0, 1], got {decay}")
+        if not 0.0 <= p_min <= p0:
+            raise ValueError(f"p_min must be in [0, p0={p0}], got {p_min}")
+        self.register_buffer("p0", torch.tensor(float(p0), dtype=torch.float64))
+        self.register_buffer("decay", torch.tensor(float(decay), dtype=torch.float64))
+        self.register_buffer("p_min", torch.tensor(float(p_min), dtype=torch.float64))
+        self.register_buffer("frames", torch.zeros((), dtype=torch.int64))
+
+    @property
+    def p(self) -> float:
+        """Current probability of using the controller."""
+        p = self.p0 * torch.pow(self.decay, self.frames.to(torch.float64))
+        return float(torch.maximum(p, self.p_min))
+
+    def step(self, n_frames: int = 1) -> None:
+        """Advance the schedule by ``n_frames`` env steps."""
+        if n_frames < 0:
+            raise ValueError(f"n_frames must be >= 0, got {n_frames}")
+        self.frames.add_(int(n_frames))
+
+    def set_frames(self, n_frames: int) -> None:
+        """Set the number of env steps the schedule has seen."""
+        self.frames.fill_(int(n_frames))
+
+    def sample(self, shape, device=None) -> torch.Tensor:
+        """A bool tensor of ``shape``, each entry True with probability :attr:`p`."""
+        return torch.rand(shape, device=device) < self.p
+
+    def extra_repr(self) -> str:
+        return f"p0={float(self.p0)}, decay={float(self.decay)}, p_min={float(self.p_min)}, frames={int(self.frames)}, p={self.p:.4f}"

@@ -1,0 +1,113 @@
+"""RLingua's online TD3 + imitation loss."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDict, TensorDictBase, lazy_stack
+from tensordict.utils import NestedKey
+from torchrl.objectives import TD3Loss
+
+from .imitation import imitation_mse
+
+
+class TD3BCLoss(TD3Loss):
+    """TD3 with RLingua's imitation term (Chen et al. 2024, Algorithm 1).
+
+    .. note::
+        Not :class:`torchrl.objectives.TD3BCLoss`: that is Fujimoto & Gu's *offline* TD3+BC
+        (behaviour cloning on the same dataset batch, Q normalised by its mean magnitude). This
+        is the online RLingua loss: TD3 on the policy's own transitions (R_RL) plus imitation of
+        the LLM controller on its transitions (R_LLM), two different batches.
+
+    Losses, for an RL batch ``td`` ``[B]`` and a controller batch ``td["controller"]`` ``[N]``:
+
+    * ``loss_qvalue``: TD3's clipped double-Q loss on the RL batch only (the paper), or on both
+      batches concatenated when ``critic_uses_controller_data=True``.
+    * ``loss_actor``: TD3's actor term ``−Q₁(s, π(s))`` on the RL batch.
+    * ``loss_imitation``: ``lambda_im · mean ‖π(s) − a_ctrl‖²`` on the controller batch (0 when
+      the nested batch is absent or empty). Its gradient reaches the actor only.
+
+    ``forward`` returns the three separately; their sum is the full objective (TorchRL trainers
+    sum every ``loss_*`` entry). :meth:`actor_loss` returns ``loss_actor + loss_imitation``, so
+    TorchRL's ``TD3OptimizationStepper`` and plain ``value_loss``/``actor_loss`` loops work unchanged;
+    :class:`~torchrl.objectives.SoftUpdate` and ``make_value_estimator`` are TD3Loss's own.
+
+    Early training: when the RL buffer is still empty there is no RL batch to give;
+    :func:`torchrl_rlingua.objectives.sample_mixed_batch` then draws the RL batch from the
+    controller buffer (off-policy data is valid for the critic), and leaves out the controller
+    batch while the controller buffer is empty.
+
+    Args:
+        actor_network, qvalue_network, action_spec, **td3_kwargs: as :class:`~torchrl.objectives.TD3Loss`.
+        lambda_im: weight of the imitation term (the paper's λ_IM = 1.0).
+        critic_uses_controller_data: also train the critics on the controller batch.
+
+    Keys (``set_keys``): TD3Loss's, plus ``controller="controller"`` (the nested batch) and
+    ``controller_action="action"`` (the controller's action inside it).
+    """
+
+    @dataclass
+    class _AcceptedKeys(TD3Loss._AcceptedKeys):
+        controller: NestedKey = "controller"
+        controller_action: NestedKey = "action"
+
+    default_keys = _AcceptedKeys
+    tensor_keys: _AcceptedKeys
+    out_keys = [*TD3Loss.out_keys, "loss_imitation"]
+
+    def __init__(self, actor_network, qvalue_network, *, action_spec=None, lambda_im: float = 1.0,
+                 critic_uses_controller_data: bool = False, loss_function: str = "l2", **td3_kwargs):
+        super().__init__(actor_network, qvalue_network, action_spec=action_spec,
+                         loss_function=loss_function, **td3_kwargs)
+        if lambda_im < 0:
+            raise ValueError(f"lambda_im must be >= 0, got {lambda_im}")
+        self.lambda_im = float(lambda_im)
+        self.critic_uses_controller_data = critic_uses_controller_data
+
+    def _set_in_keys(self):
+        super()._set_in_keys()
+        self._in_keys = [*self._in_keys, self.tensor_keys.controller]
+
+    def _split(self, tensordict: TensorDictBase) -> tuple[TensorDictBase, TensorDictBase | None]:
+        key = self.tensor_keys.controller
+        batch = tensordict.get(key, None)
+        if batch is not None and batch.shape[0] == 0:
+            batch = None
+        return tensordict.exclude(key), batch
+
+    def imitation_loss(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """``lambda_im · mean ‖π(s) − a_ctrl‖²`` on the nested controller batch (a scalar)."""
+        _, batch = self._split(tensordict)
+        if batch is None or self.lambda_im == 0:
+            return torch.zeros((), device=self.max_action.device)
+        return self.lambda_im * imitation_mse(self.actor_network, self.actor_network_params, batch,
+                                              self.tensor_keys.controller_action)
+
+    def actor_loss(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, dict]:
+        """TD3's actor term on the RL batch plus the imitation term; ``loss_imitation`` in the metadata."""
+        rl_batch, _ = self._split(tensordict)
+        loss, metadata = super().actor_loss(rl_batch)
+        imitation = self.imitation_loss(tensordict)
+        metadata["loss_imitation"] = imitation.detach()
+        return loss + imitation, metadata
+
+    def value_loss(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, dict]:
+        """TD3's critic loss on the RL batch (plus the controller batch when configured)."""
+        rl_batch, ctrl_batch = self._split(tensordict)
+        if not (self.critic_uses_controller_data and ctrl_batch is not None):
+            return super().value_loss(rl_batch)
+        keys = [k for k in rl_batch.keys(True, True) if k in ctrl_batch.keys(True, True)]
+        both = torch.cat([rl_batch.select(*keys), ctrl_batch.select(*keys)], 0)
+        loss, metadata = super().value_loss(both)
+        metadata["td_error"] = metadata["td_error"][..., : rl_batch.shape[0]]
+        return loss, metadata
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        rl_batch, _ = self._split(tensordict)
+        loss_actor, metadata_actor = TD3Loss.actor_loss(self, rl_batch)
+        loss_imitation = self.imitation_loss(tensordict)
+        loss_qvalue, metadata_value = self.value_loss(tensordict)
+        tensordict.set(self.tensor_keys.priority, metadata_value.pop("td_error").detach().max(0)[0])
+        return TensorDict(loss_actor=loss_actor, loss_qvalue=loss_qvalue, loss_imitation=loss_imitation,
+                          **metadata_actor, **metadata_value)
