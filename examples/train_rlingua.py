@@ -35,6 +35,10 @@ from torchrl_rlingua.objectives import TD3BCLoss, sample_mixed_batch
 from torchrl_rlingua.plotting import plot_learning_curve
 
 
+# Env entries the losses never read: kept out of the replay buffers (smaller, faster to sample).
+BOOKKEEPING_KEYS = ["step_count", "episode_reward", "is_init", "success"]
+
+
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", default="PandaReach")
@@ -68,6 +72,8 @@ def parse_args(argv=None):
     p.add_argument("--stop-after", type=int, default=None,
                    help="checkpoint and stop after this many env steps (time-limited jobs); resume with --resume")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch threads; 1 is fastest here: with 2, replay-buffer indexing was 14x slower on a busy 2-core machine")
     return p.parse_args(argv)
 
 
@@ -78,7 +84,7 @@ def main(argv=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(vars(args), indent=2))
     torch.manual_seed(args.seed)
-    torch.set_num_threads(1)  # small MLPs: threads cost more than they give on 2 cores
+    torch.set_num_threads(args.threads)
 
     # Env and controller. --no-controller keeps the controller in the loop with p = 0, so both
     # methods run the same code.
@@ -109,12 +115,14 @@ def main(argv=None) -> dict:
         lambda: make_task_env(args.task, seed=args.seed), policy, controller, selector,
         frames_per_batch=args.frames_per_batch, total_frames=args.total_steps,
         llm_buffer=llm_buffer, rl_buffer=rl_buffer, goal_store=goal_store,
+        exclude_keys=[k for key in BOOKKEEPING_KEYS for k in (key, ("next", key))],
     )
     collector.set_seed(args.seed)
 
     # Loss: TD3 on R_RL + lambda_im * MSE(pi(s), a_controller) on R_LLM.
+    # deactivate_vmap: on a CPU a loop over the two critics is faster than vmap (measured 10 vs 15 ms/update).
     loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=lambda_im,
-                     critic_uses_controller_data=args.critic_uses_controller_data)
+                     critic_uses_controller_data=args.critic_uses_controller_data, deactivate_vmap=True)
     loss.make_value_estimator(gamma=args.gamma)
     target_update = SoftUpdate(loss, tau=args.tau)
     optim_actor = torch.optim.Adam(loss.actor_network_params.values(True, True), lr=args.lr)

@@ -45,13 +45,14 @@ class LLMMixedCollector(BaseCollector):
         goal_store: for hindsight relabelling; whole episodes' achieved goals are written there
             (see :mod:`torchrl_rlingua.data.her`) and transitions are routed when their episode ends.
         flag_key: name of the provenance flag.
+        exclude_keys: entries not written to the buffers (they are still in the yielded batches).
         **collector_kwargs: passed to :class:`torchrl.collectors.Collector`.
     """
 
     def __init__(self, create_env_fn, policy: TensorDictModuleBase, controller: ControllerModule | Callable,
                  selector: DecayingBernoulliSelector, *, frames_per_batch: int, total_frames: int = -1,
                  llm_buffer: ReplayBuffer, rl_buffer: ReplayBuffer, goal_store: GoalStore | None = None,
-                 flag_key: str = "from_controller", **collector_kwargs):
+                 flag_key: str = "from_controller", exclude_keys: list | None = None, **collector_kwargs):
         super().__init__()
         if "replay_buffer" in collector_kwargs:
             raise TypeError("LLMMixedCollector writes to llm_buffer and rl_buffer itself: don't pass replay_buffer")
@@ -61,7 +62,8 @@ class LLMMixedCollector(BaseCollector):
         in_process = collector_kwargs.get("num_collectors") is None and collector_kwargs.get("backend", "direct") == "direct"
         self.mixer = ControllerMixer(controller, selector, flag_key=flag_key, advance_per_step=in_process)
         self.policy = TensorDictSequential(policy, self.mixer)
-        self.router = TransitionRouter(llm_buffer, rl_buffer, flag_key=flag_key, goal_store=goal_store)
+        self.router = TransitionRouter(llm_buffer, rl_buffer, flag_key=flag_key, goal_store=goal_store,
+                                       exclude_keys=exclude_keys)
         self.llm_buffer, self.rl_buffer, self.goal_store = llm_buffer, rl_buffer, goal_store
         self.in_process = in_process
         self._inner = Collector(create_env_fn, self.policy, frames_per_batch=frames_per_batch,

@@ -21,11 +21,15 @@ class TransitionRouter(nn.Module):
     ``("her", "index")`` / ``("her", "end")``, to its buffer. Episodes still running are
     counted in :attr:`pending_frames` and kept in :meth:`state_dict`; :meth:`flush` writes them as
     truncated episodes (the collector does so when it is restored, since the env restarts).
+    ``exclude_keys`` are left out of the buffers (bookkeeping the losses never read: smaller
+    buffers, faster sampling).
     """
 
     def __init__(self, llm_buffer: ReplayBuffer, rl_buffer: ReplayBuffer, *, flag_key: str = "from_controller",
-                 goal_store: GoalStore | None = None, achieved_goal_key=("next", "achieved_goal")):
+                 goal_store: GoalStore | None = None, achieved_goal_key=("next", "achieved_goal"),
+                 exclude_keys: list | None = None):
         super().__init__()
+        self.exclude_keys = list(exclude_keys or [])
         self.llm_buffer, self.rl_buffer = llm_buffer, rl_buffer
         self.flag_key = flag_key
         self.goal_store = goal_store
@@ -68,6 +72,8 @@ class TransitionRouter(nn.Module):
         self._write(episode)
 
     def _write(self, flat: TensorDictBase) -> None:
+        if self.exclude_keys:
+            flat = flat.exclude(*self.exclude_keys)
         flag = flat.get(self.flag_key).reshape(-1).bool()
         n_llm = int(flag.sum())
         # An empty selection would still report numel() == 1, so test the counts instead.

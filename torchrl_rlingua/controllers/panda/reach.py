@@ -4,8 +4,8 @@ Phases: a single one -- move the end-effector straight at the target, commanding
 remaining error each step (the caller clips it to the 5 cm step limit, so far away this is a
 full-speed straight line and near the target a proportional approach).
 
-Measured: success 1.00 over 100 seeded episodes (seeds 0..99), mean episode length ~N steps, with
-``python -m torchrl_rlingua.controllers.rollout PandaReach --episodes 100``.
+Measured: success 1.00 over 100 seeded episodes (seeds 0..99), mean episode length 2.6
+steps, with ``python -m torchrl_rlingua.controllers.rollout PandaReach --episodes 100``.
 """
 import numpy as np
 

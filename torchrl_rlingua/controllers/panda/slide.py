@@ -5,7 +5,13 @@ out of the arm's reach. The closed fingers are a flat block, and the nearly fric
 sends the puck along the contact normal: a flat face pushes it straight ahead (+x) whatever the
 hand's direction. So, unless the target is almost straight ahead, the puck is struck with the
 corner of the finger block on the side of the target, placed on the puck->target line, which makes
-the corner act as a point pusher.
+the corner act as a point pusher. (FINGER_HALF_X/Y are the closed Panda fingers' half sizes,
+measured once from their collision boxes; nothing is read from the simulator at run time.)
+
+panda-gym counts a success as soon as the puck is within 5 cm of the target and ends the episode,
+and a puck sent to *stop* on a far target would need longer than the 50-step episode
+(t = sqrt(2 d / deceleration)), so the puck is struck to pass the target still moving at V_PASS.
+In an env that does not end on success, this puck slides on past the target.
 
 Phases (derived from the observation every step, no memory):
 
@@ -16,7 +22,11 @@ Phases (derived from the observation every step, no memory):
 3. *go around*: otherwise lift clear of the puck (when near it), fly to the pre-strike point a few
    centimetres behind the puck and descend to the table there.
 
-Measured: see the bottom of this docstring.
+Measured: success 0.92 over 100 seeded episodes (seeds 0..99), mean episode length 21.8
+steps, with ``python -m torchrl_rlingua.controllers.rollout PandaSlide --episodes 100``.
+Held-out seeds 100..299: 0.95. The misses are launches a few degrees off line, after which the
+puck slides past the target and off the table. The corner strike is sensitive to the finger
+geometry: FINGER_HALF_Y = 0.024 gives 0.68 and 0.029 gives 0.89 on seeds 0..99.
 """
 import numpy as np
 

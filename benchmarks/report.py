@@ -1,0 +1,142 @@
+"""Figures and a markdown table from a sweep's results (see ``benchmarks/sweep.py``).
+
+    python benchmarks/report.py [--results benchmarks/results]
+
+Per task: ``<task>.png`` in the paper's style (success vs env steps; mean over seeds after an
+exponential moving average with smoothing 0.95, min–max band across seeds, the controller alone as
+a horizontal line) and rows of ``results.md``: env steps to 0.8 and to 0.9 eval success (median
+and range over seeds; ">B" where a seed never got there within its budget B), final success, and
+the ratio of RLingua's median steps to TD3's.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (+HER)", "controller": "controller alone"}
+
+
+def read_curve(run: Path) -> tuple[list[int], list[float]]:
+    with open(run / "eval.csv") as f:
+        rows = list(csv.DictReader(f))
+    return [int(r["step"]) for r in rows], [float(r["success"]) for r in rows]
+
+
+def ema(values: list[float], smoothing: float = 0.95) -> list[float]:
+    """TensorBoard-style debiased exponential moving average."""
+    out, last, weight = [], 0.0, 0.0
+    for v in values:
+        last = smoothing * last + (1 - smoothing) * v
+        weight = smoothing * weight + (1 - smoothing)
+        out.append(last / weight)
+    return out
+
+
+def steps_to(steps: list[int], success: list[float], threshold: float) -> int | None:
+    return next((s for s, v in zip(steps, success) if v >= threshold), None)
+
+
+def collect(task_dir: Path) -> dict[str, dict[int, tuple[list[int], list[float]]]]:
+    runs: dict[str, dict] = {}
+    for run in sorted(task_dir.iterdir()):
+        if not (run / "summary.json").exists():
+            continue
+        method, seed = run.name.rsplit("-s", 1)
+        runs.setdefault(method, {})[int(seed)] = read_curve(run)
+    return runs
+
+
+def fmt_steps(values: list[int | None], budget: int) -> tuple[str, float | None]:
+    """"median [min, max]" over seeds; a seed that never got there counts as ">budget"."""
+    reached = [v for v in values if v is not None]
+    if not reached:
+        return f">{budget}", None
+    if len(reached) < len(values):
+        return f"{len(reached)}/{len(values)} seeds: median of those {statistics.median(reached):.0f}", None
+    med = statistics.median(reached)
+    return f"{med:.0f} [{min(reached)}, {max(reached)}]", med
+
+
+def plot_task(task: str, runs: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    for method, seeds in runs.items():
+        if method.startswith("controller"):
+            mean = statistics.mean(curve[1][0] for curve in seeds.values())
+            ax.axhline(mean, color="k", linestyle="--", label=f"{LABELS.get(method, method)} ({mean:.2f})")
+            continue
+        length = min(len(s) for s, _ in seeds.values())
+        steps = list(seeds.values())[0][0][:length]
+        smoothed = [ema(v[:length]) for _, v in seeds.values()]
+        mean = [statistics.mean(col) for col in zip(*smoothed)]
+        low = [min(col) for col in zip(*smoothed)]
+        high = [max(col) for col in zip(*smoothed)]
+        line, = ax.plot(steps, mean, label=f"{LABELS.get(method, method)} ({len(seeds)} seeds)")
+        ax.fill_between(steps, low, high, alpha=0.2, color=line.get_color())
+    ax.set(title=task, xlabel="env steps", ylabel="eval success rate", ylim=(-0.02, 1.02))
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def table_rows(task: str, runs: dict, results: Path) -> list[str]:
+    rows, medians = [], {}
+    for method, seeds in runs.items():
+        if method.startswith("controller"):
+            values = [c[1][0] for c in seeds.values()]
+            rows.append(f"| {task} | {LABELS.get(method, method)} | – | – | {statistics.median(values):.2f} | – | {len(values)} |")
+            continue
+        budget = max(s[-1] for s, _ in seeds.values())
+        cells = []
+        for threshold in (0.8, 0.9):
+            text, med = fmt_steps([steps_to(s, v, threshold) for s, v in seeds.values()], budget)
+            cells.append(text)
+            medians[(method, threshold)] = med
+        final = statistics.median(v[-1] for _, v in seeds.values())
+        rows.append(f"| {task} | {LABELS.get(method, method)} | {cells[0]} | {cells[1]} | {final:.2f} | RATIO:{method} | {len(seeds)} |")
+    for i, row in enumerate(rows):
+        if "RATIO:" in row:
+            method = row.split("RATIO:")[1].split(" ")[0]
+            ratio = "–"
+            if method != "td3":
+                ours, theirs = medians.get((method, 0.8)), medians.get(("td3", 0.8))
+                budget = max(s[-1] for s, _ in runs.get("td3", {0: ([0], [0])}).values())
+                if ours is not None and theirs:
+                    ratio = f"{ours / theirs:.2f}"
+                elif ours is not None and "td3" in runs:
+                    ratio = f"< {ours / budget:.2f} (TD3 never reached 0.8)"
+            rows[i] = row.replace(f"RATIO:{method}", ratio)
+    return rows
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--results", default=str(ROOT / "benchmarks" / "results"))
+    args = p.parse_args(argv)
+    results = Path(args.results)
+    lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) | steps-to-0.8 ratio vs TD3 | seeds |",
+             "|---|---|---|---|---|---|---|"]
+    for task_dir in sorted(d for d in results.iterdir() if d.is_dir()):
+        runs = collect(task_dir)
+        if not runs:
+            continue
+        plot_task(task_dir.name, runs, results / f"{task_dir.name}.png")
+        lines += table_rows(task_dir.name, runs, results)
+    commands = sorted({(r / "command.txt").read_text().strip() for r in results.glob("*/*") if (r / "command.txt").exists()})
+    text = "\n".join(lines) + "\n\nCommands (one per run; `python` + these arguments):\n\n" + \
+        "\n".join(f"    {c}" for c in commands) + "\n"
+    (results / "results.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
