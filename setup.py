@@ -7,9 +7,9 @@ setup(
     long_description=open("README.md").read() if __import__("os").path.exists("README.md") else "",
     long_description_content_type="text/markdown",
     packages=find_packages(include=["torchrl_rlingua", "torchrl_rlingua.*"]),
-    package_data={"torchrl_rlingua": ["llm/tasks/*.toml", "llm/prompts/*", "llm/dialogues/*.json",
-                                      "llm/dialogues/**/*.json"]},
-    python_requires=">=3.10",
+    package_data={"torchrl_rlingua.llm": ["README.md", "tasks/*.toml", "tasks/README.md", "families/*.toml",
+                                          "dialogues/*.json"]},
+    python_requires=">=3.11",
     install_requires=[
         # A plain "torch" pulls a multi-GB CUDA build; 2.13.0 is the CPU wheel this project is tested on.
         "torch==2.13.0",

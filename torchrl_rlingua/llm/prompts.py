@@ -1,0 +1,128 @@
+"""Assemble the RLingua prompts (P-1 ... P-9) from a family file and a task file.
+
+Stage 1 (task description) = P-1 robot information, P-2 task description, P-3 question, P-4
+response template, P-5 template rules (generic + task hints). Stage 2 (code guidelines) = P-6
+controller interface, P-7 coding rules and, in the code-template design, P-9 (primitives + an
+example controller). Later rounds send P-8 feedback.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from .tasks import TaskSpec
+
+__all__ = ["PromptSet", "build_prompts", "feedback_prompt", "repair_prompt", "parse_phases", "COMPONENTS"]
+
+COMPONENTS = {
+    "P-1": "robot information", "P-2": "task description", "P-3": "question", "P-4": "response template",
+    "P-5": "template rules", "P-6": "controller interface", "P-7": "coding rules", "P-8": "feedback",
+    "P-9": "code template",
+}
+
+
+def _fill(text: str, **values) -> str:
+    """Replace ``{name}`` for the given names only (other braces, e.g. in code, stay as they are)."""
+    return re.sub(r"\{(\w+)\}", lambda m: str(values[m.group(1)]) if m.group(1) in values else m.group(0), text)
+
+
+@dataclass
+class PromptSet:
+    """The prompts of one task and design. ``components`` maps ``"P-1"`` ... to their texts."""
+
+    task: str
+    design: str
+    system: str
+    stage1: str
+    stage2: str
+    components: dict = field(default_factory=dict)
+
+    def messages_stage1(self) -> list:
+        msgs = [{"role": "system", "content": self.system}] if self.system else []
+        return msgs + [{"role": "user", "content": self.stage1}]
+
+
+def signature(task: TaskSpec, entry: str = "controller") -> str:
+    return f"{entry}({', '.join(task.inputs)})"
+
+
+def build_prompts(task: TaskSpec, entry: str = "controller") -> PromptSet:
+    fam = task.family
+    robot = fam.section("robot")
+    gripper_control = robot.get("gripper_controlled" if task.has_gripper else "gripper_fixed", "")
+    values = dict(gripper_control=gripper_control.rstrip("\n"), action_size=task.action_dim,
+                  signature=signature(task, entry))
+
+    p1 = _fill(fam.text("robot"), **values)
+    p2 = task.description
+    p3 = _fill(fam.text("question"), **values)
+    tmpl = fam.section("template")
+    lines = [tmpl["move_line"]] + ([tmpl["grip_line"]] if task.has_gripper and tmpl.get("grip_line") else [])
+    p4 = _fill(fam.text("template"), **values) + "\n" + "\n".join(lines)
+    grip_rule = fam.section("template_rules").get("grip_rule", "") if task.has_gripper else ""
+    p5 = _fill(fam.text("template_rules"), grip_rule=grip_rule.rstrip("\n"), **values)
+    if task.template_hints:
+        p5 += "\n" + task.template_hints
+    stage1 = "\n\n".join([p1, p2, p3, p4, p5])
+
+    extra = getattr(task, "extra_descriptions", {})
+    input_lines = "\n".join(
+        f"- {n} [{task.input_sizes[n]}]: {extra.get(n) or fam.input_description(n)}" for n in task.inputs
+    )
+    out_lines, start = [], 0
+    for name, size, _scale in task.action_fields:
+        where = f"[{start}]" if size == 1 else f"[{start}:{start + size}]"
+        desc = fam.output_description(name) or name
+        out_lines.append(f"- {where} {name}: {desc}")
+        start += size
+    p6 = _fill(fam.text("interface"), inputs=input_lines, outputs="\n".join(out_lines), **values)
+    p7 = _fill(fam.text("rules"), **values)
+    parts = [p6, p7]
+    components = {"P-1": p1, "P-2": p2, "P-3": p3, "P-4": p4, "P-5": p5, "P-6": p6, "P-7": p7}
+    if task.design == "code_template":
+        from .primitives import describe_primitives
+
+        ct = fam.section("code_template")
+        prims = describe_primitives()
+        if not prims:
+            raise RuntimeError("the code-template design needs torchrl_rlingua.controllers.rlbench.primitives")
+        p9 = _fill(ct["intro"].strip("\n"), primitives=prims, **values)
+        p9 += "\n\n```python\n" + ct["example"].strip("\n") + "\n```"
+        parts.append(p9)
+        components["P-9"] = p9
+    stage2 = "\n\n".join(parts)
+    return PromptSet(task=task.name, design=task.design, system=fam.system, stage1=stage1, stage2=stage2,
+                     components=components)
+
+
+def feedback_prompt(feedback: str, round_index: int) -> str:
+    """P-8: one round of natural-language feedback on the last controller."""
+    return (
+        f"FEEDBACK (round {round_index})\n"
+        "I ran your controller in the simulator. Here is what happened:\n\n"
+        f"{feedback.strip()}\n\n"
+        "Please revise the controller: keep what works, fix the problems described above, follow the same "
+        "interface and coding rules, and reply with the complete revised code in a single ```python code block."
+    )
+
+
+def repair_prompt(problem: str, entry: str = "controller") -> str:
+    """Sent when a reply had no usable code (none found, refused by the sandbox, or failed its dry run)."""
+    return (
+        f"Your reply could not be used as the controller: {problem.strip()}\n\n"
+        f"Please reply again with the complete code of the function {entry}() in a single ```python code "
+        "block, following the interface and coding rules above."
+    )
+
+
+_PHASE_RE = re.compile(r"^\W*phase\s*(\d+)\s*[:.)-]\s*(.+?)\s*$", re.IGNORECASE | re.MULTILINE)
+
+
+def parse_phases(answer: str) -> dict:
+    """``{phase number: "move above the object; be open"}`` from a filled-in stage-1 template."""
+    phases: dict = {}
+    for num, text in _PHASE_RE.findall(answer or ""):
+        text = re.sub(r"^the gripper should\s+", "", text.strip().rstrip("."), flags=re.IGNORECASE)
+        n = int(num)
+        phases[n] = f"{phases[n]}; {text}" if n in phases else text
+    return phases

@@ -1,0 +1,220 @@
+"""Task files (non-expert prompt parts) and robot-family files (expert prompt parts)."""
+from __future__ import annotations
+
+import fnmatch
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+HERE = Path(__file__).resolve().parent
+TASKS_DIR = HERE / "tasks"
+FAMILIES_DIR = HERE / "families"
+DESIGNS = ("human_feedback", "code_template")
+
+__all__ = ["TaskSpec", "Family", "load_task", "load_family", "list_tasks", "TaskFileError", "DESIGNS"]
+
+
+class TaskFileError(ValueError):
+    """A task or family file is missing, malformed or inconsistent."""
+
+
+@dataclass
+class Family:
+    """The expert prompt parts of one robot family (``families/<name>.toml``)."""
+
+    name: str
+    path: Path
+    data: dict
+
+    def section(self, key: str) -> dict:
+        value = self.data.get(key)
+        if not isinstance(value, dict):
+            raise TaskFileError(f"{self.path}: missing [{key}] section")
+        return value
+
+    def text(self, key: str, field_name: str = "text") -> str:
+        sec = self.section(key)
+        if not isinstance(sec.get(field_name), str):
+            raise TaskFileError(f"{self.path}: [{key}] needs a string {field_name!r}")
+        return sec[field_name].strip("\n")
+
+    @property
+    def designs(self) -> tuple:
+        return tuple(self.data.get("designs", ["human_feedback"]))
+
+    @property
+    def system(self) -> str:
+        return self.data.get("system", "").strip()
+
+    def _pattern_lookup(self, table: dict, name: str):
+        if name in table:
+            return table[name], None
+        for pattern, value in table.items():
+            if "*" in pattern and fnmatch.fnmatchcase(name, pattern):
+                stem = name[: -len(pattern.replace("*", ""))] if pattern.startswith("*") else name
+                return value, stem.replace("_", " ")
+        return None, None
+
+    def input_description(self, name: str) -> Optional[str]:
+        value, stem = self._pattern_lookup(self.data.get("inputs", {}), name)
+        if value is None:
+            return None
+        return value.replace("{object}", stem) if stem else value
+
+    def input_size(self, name: str) -> Optional[int]:
+        value, _ = self._pattern_lookup(self.data.get("input_sizes", {}), name)
+        return int(value) if value is not None else None
+
+    def output_description(self, name: str) -> Optional[str]:
+        return self.data.get("outputs", {}).get(name)
+
+
+@dataclass
+class TaskSpec:
+    """One task: the non-expert prompt parts plus the interface facts the prompts need.
+
+    Attributes:
+        name: task name (``"PandaPush"``); the env is ``f"{name}-v3"`` for panda-gym.
+        family: the robot family's expert prompt parts.
+        design: ``"human_feedback"`` or ``"code_template"``.
+        inputs: candidate controller inputs (names), in prompt order.
+        input_sizes: ``{name: size}``.
+        action_fields: ``[(name, size, scale), ...]``: the controller's output layout.
+        description: P-2. template_hints: the task's part of P-5. feedback_notes: P-8 notes.
+        success_target: the feedback loop stops at this success rate.
+        simulated: True when :mod:`torchrl_rlingua.controllers.rollout` can evaluate it (panda-gym).
+    """
+
+    name: str
+    family: Family
+    design: str
+    inputs: list
+    input_sizes: dict
+    action_fields: list
+    description: str
+    template_hints: str = ""
+    feedback_notes: list = field(default_factory=list)
+    success_target: float = 0.9
+    path: Optional[Path] = None
+    simulated: bool = False
+
+    @property
+    def has_gripper(self) -> bool:
+        return len(self.action_fields) > 1
+
+    @property
+    def action_dim(self) -> int:
+        return sum(int(s) for _, s, _ in self.action_fields)
+
+    @property
+    def action_limits(self):
+        import numpy as np
+
+        return np.concatenate([np.full(int(s), float(c)) for _, s, c in self.action_fields])
+
+
+def load_family(name_or_path) -> Family:
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = FAMILIES_DIR / f"{name_or_path}.toml"
+    if not path.is_file():
+        known = sorted(p.stem for p in FAMILIES_DIR.glob("*.toml"))
+        raise TaskFileError(f"no robot family file {path} (known families: {known})")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise TaskFileError(f"{path}: invalid TOML: {err}") from None
+    return Family(name=data.get("name", path.stem), path=path, data=data)
+
+
+def list_tasks() -> list:
+    """Names of the shipped task files."""
+    return sorted(p.stem for p in TASKS_DIR.glob("*.toml"))
+
+
+def _task_path(task: str) -> Path:
+    p = Path(task)
+    if p.suffix == ".toml" or os.sep in task:
+        return p
+    direct = TASKS_DIR / f"{task}.toml"
+    if direct.is_file():
+        return direct
+    try:
+        from ..envs.panda_layouts import canonical_task
+
+        return TASKS_DIR / f"{canonical_task(task)}.toml"
+    except ValueError:
+        return direct
+
+
+def load_task(task: str, *, design: Optional[str] = None, task_file=None) -> TaskSpec:
+    """Load a task file: a shipped task by name (``"PandaPush"``, ``"push"``, ``"PandaPush-v3"``)
+    or any ``.toml`` path (``task_file`` overrides the lookup)."""
+    path = Path(task_file) if task_file else _task_path(task)
+    if not path.is_file():
+        raise TaskFileError(f"no task file for {task!r} (looked for {path}; shipped tasks: {list_tasks()})")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise TaskFileError(f"{path}: invalid TOML: {err}") from None
+    name = data.get("task")
+    if not isinstance(name, str):
+        raise TaskFileError(f"{path}: needs a string 'task = ...'")
+    family = load_family(data.get("family", "panda"))
+    design = design or data.get("design", "human_feedback")
+    if design not in DESIGNS:
+        raise TaskFileError(f"{path}: design must be one of {DESIGNS}, got {design!r}")
+    if design not in family.designs:
+        raise TaskFileError(f"robot family {family.name!r} does not support the {design!r} design (it has {family.designs})")
+
+    simulated = False
+    from ..envs.panda_layouts import PANDA_ACTION_LAYOUTS, PANDA_OBSERVATION_LAYOUTS, PANDA_TASKS
+
+    if name in PANDA_TASKS:
+        simulated = True
+        layout = PANDA_OBSERVATION_LAYOUTS[name]
+        sizes_all = {n: f.size for n, f in layout.fields.items()}
+        action_fields = [(f.name, f.size, f.scale) for f in PANDA_ACTION_LAYOUTS[name].fields]
+        inputs = list(data.get("inputs", layout.names))
+        unknown = [n for n in inputs if n not in sizes_all]
+        if unknown:
+            raise TaskFileError(f"{path}: inputs {unknown} are not named inputs of {name} (it has {list(layout.names)})")
+        sizes = {n: sizes_all[n] for n in inputs}
+    else:
+        inputs = list(data.get("inputs", []))
+        if not inputs:
+            raise TaskFileError(f"{path}: a task outside panda-gym must list its inputs")
+        declared = data.get("input_sizes", {})
+        sizes = {}
+        for n in inputs:
+            size = declared.get(n, family.input_size(n))
+            if size is None:
+                raise TaskFileError(f"{path}: no size known for input {n!r} (add input_sizes.{n} = ...)")
+            sizes[n] = int(size)
+        action_fields = [tuple(f) for f in data.get("action_fields", family.data.get("action_fields", []))]
+        if not action_fields:
+            raise TaskFileError(f"{path}: no action layout (action_fields) in the task or its family")
+    for n in inputs:
+        if family.input_description(n) is None and n not in data.get("input_descriptions", {}):
+            raise TaskFileError(f"{path}: input {n!r} has no description in {family.path} (add input_descriptions.{n})")
+    description = data.get("description", {}).get("text", "").strip("\n")
+    if not description:
+        raise TaskFileError(f"{path}: [description] text (P-2) is required")
+    spec = TaskSpec(
+        name=name,
+        family=family,
+        design=design,
+        inputs=inputs,
+        input_sizes=sizes,
+        action_fields=action_fields,
+        description=description,
+        template_hints=data.get("template_hints", {}).get("text", "").strip("\n"),
+        feedback_notes=list(data.get("feedback", {}).get("notes", [])),
+        success_target=float(data.get("success_target", 0.9)),
+        path=path,
+        simulated=simulated,
+    )
+    spec.extra_descriptions = dict(data.get("input_descriptions", {}))
+    return spec
