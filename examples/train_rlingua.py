@@ -134,7 +134,8 @@ def main(argv=None) -> dict:
                             optim_actor=optim_actor, optim_critic=optim_critic, rng=GlobalRNGState())
     progress = {"updates": 0, "evals": []}
     if args.resume:
-        checkpoint.load(out / "checkpoint")
+        saved = json.loads((out / "checkpoint" / "manifest.json").read_text())["components"]
+        checkpoint.load(out / "checkpoint", components=list(saved))
         progress = json.loads((out / "progress.json").read_text())
 
     eval_env = make_task_env(args.task, seed=args.seed + 10_000)
@@ -151,7 +152,9 @@ def main(argv=None) -> dict:
         bar.set_postfix(p=f"{collector.p:.3f}", success=f"{result.success_rate:.2f}")
 
     def save() -> None:
-        checkpoint.save(out / "checkpoint")
+        # An empty buffer (R_LLM under --no-controller) has no storage to save yet.
+        empty = {name for name, rb in (("llm_buffer", llm_buffer), ("rl_buffer", rl_buffer)) if len(rb) == 0}
+        checkpoint.save(out / "checkpoint", components=[c for c in checkpoint.components if c not in empty])
         (out / "progress.json").write_text(json.dumps(progress))
 
     stop_at = frames + args.stop_after if args.stop_after else None

@@ -58,3 +58,12 @@ def test_short_training_run_solves_reach(tmp_path):
     assert summary["final_success"] >= 0.8
     rows = (tmp_path / "eval.csv").read_text().splitlines()
     assert rows[0] == "step,success,return,wall_time,p" and len(rows) == 4
+
+
+def test_plain_td3_checkpoints_without_controller_data(tmp_path):
+    train = load_script()
+    args = ["--total-steps", "200", "--eval-interval", "100", "--eval-episodes", "1", "--learning-starts", "50",
+            "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--no-controller"]
+    assert not train.main(args + ["--stop-after", "100"])["finished"]
+    summary = train.main(args + ["--resume"])
+    assert summary["finished"] and summary["routed_llm"] == 0 and summary["routed_rl"] + summary["pending"] == 200
