@@ -51,6 +51,7 @@ def parse_args(argv=None):
     p.add_argument("--controller", default=None, help="controller .py file (default: the task's shipped one)")
     p.add_argument("--no-controller", action="store_true", help="plain TD3(+HER): p_llm = 0, lambda_im = 0")
     p.add_argument("--critic-uses-controller-data", action="store_true")
+    p.add_argument("--q-filter", action="store_true", help="imitate only where the critic prefers the controller")
     # TD3, stable-baselines3 defaults except gamma
     p.add_argument("--gamma", type=float, default=0.975)
     p.add_argument("--lr", type=float, default=1e-3)
@@ -122,7 +123,8 @@ def main(argv=None) -> dict:
     # Loss: TD3 on R_RL + lambda_im * MSE(pi(s), a_controller) on R_LLM.
     # deactivate_vmap: on a CPU a loop over the two critics is faster than vmap (measured 10 vs 15 ms/update).
     loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=lambda_im,
-                     critic_uses_controller_data=args.critic_uses_controller_data, deactivate_vmap=True)
+                     critic_uses_controller_data=args.critic_uses_controller_data, q_filter=args.q_filter,
+                     deactivate_vmap=True)
     loss.make_value_estimator(gamma=args.gamma)
     target_update = SoftUpdate(loss, tau=args.tau)
     # fused: one kernel for all parameters, 2.6x faster than the default per-tensor loop on a CPU.

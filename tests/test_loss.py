@@ -134,3 +134,24 @@ def test_sample_mixed_batch_falls_back_to_controller_data():
     rl.extend(data.clone())
     llm.empty()
     assert "controller" not in sample_mixed_batch(rl, llm, 8).keys()
+
+
+def test_q_filter_imitates_only_where_the_critic_prefers_the_controller(nets):
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, q_filter=True)
+    td = fake_batch()
+    weight = loss._q_filter_weight(td["controller"])
+    assert weight.shape == (64,) and set(weight.unique().tolist()) <= {0.0, 1.0}
+    with torch.no_grad():
+        ctrl = td["controller"].select("observation", "desired_goal", "action")
+        pol = actor(td["controller"].select("observation", "desired_goal").clone())
+        with loss.qvalue_network_params[0].to_module(critic):  # the loss's first critic
+            q_ctrl = critic(ctrl.clone())["state_action_value"].squeeze(-1)
+            q_pol = critic(pol.clone())["state_action_value"].squeeze(-1)
+    torch.testing.assert_close(weight, (q_ctrl > q_pol).float())
+    plain = TD3BCLoss(actor, critic, action_spec=env.action_spec)
+    with torch.no_grad():
+        pred = actor(td["controller"].select("observation", "desired_goal"))["action"]
+    err = (pred - td["controller", "action"]).pow(2).sum(-1)
+    torch.testing.assert_close(loss.imitation_loss(td).detach(), (err * weight).mean())
+    torch.testing.assert_close(plain.imitation_loss(td).detach(), err.mean())

@@ -11,17 +11,19 @@ from torchrl.objectives import LossModule
 
 
 def imitation_mse(actor: TensorDictModule, params: TensorDictBase, batch: TensorDictBase,
-                  action_key: NestedKey = "action") -> torch.Tensor:
+                  action_key: NestedKey = "action", weight: torch.Tensor | None = None) -> torch.Tensor:
     """``mean ‖π(s) − a_ctrl‖²`` over a ``[N]`` controller batch (summed over action dims).
 
     ``actor`` runs with ``params`` (a loss module's functional copy of its weights), so the
     gradient reaches the actor's parameters only. Call under deterministic exploration, so that
     π(s) is the mean action (loss methods ending in ``loss`` are wrapped that way by TorchRL).
+    ``weight`` (``[N]``, optional) scales each sample's error before the mean.
     """
     target = batch.get(action_key)
     with params.to_module(actor, preserve_module_state=False):
         pred = actor(batch.select(*actor.in_keys, strict=False)).get(action_key)
-    return (pred - target).pow(2).sum(-1).mean()
+    error = (pred - target).pow(2).sum(-1)
+    return (error if weight is None else error * weight).mean()
 
 
 class ImitationLoss(LossModule):

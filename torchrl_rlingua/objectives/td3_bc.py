@@ -42,6 +42,9 @@ class TD3BCLoss(TD3Loss):
         actor_network, qvalue_network, action_spec, **td3_kwargs: as :class:`~torchrl.objectives.TD3Loss`.
         lambda_im: weight of the imitation term (the paper's λ_IM = 1.0).
         critic_uses_controller_data: also train the critics on the controller batch.
+        q_filter: imitate only where the first critic rates the controller's action above the
+            policy's (Nair et al. 2018's Q-filter; not in the RLingua paper), so the imitation
+            term stops holding the policy back where it has surpassed the controller.
 
     Keys (``set_keys``): TD3Loss's, plus ``controller="controller"`` (the nested batch) and
     ``controller_action="action"`` (the controller's action inside it).
@@ -57,13 +60,15 @@ class TD3BCLoss(TD3Loss):
     out_keys = [*TD3Loss.out_keys, "loss_imitation"]
 
     def __init__(self, actor_network, qvalue_network, *, action_spec=None, lambda_im: float = 1.0,
-                 critic_uses_controller_data: bool = False, loss_function: str = "l2", **td3_kwargs):
+                 critic_uses_controller_data: bool = False, q_filter: bool = False, loss_function: str = "l2",
+                 **td3_kwargs):
         super().__init__(actor_network, qvalue_network, action_spec=action_spec,
                          loss_function=loss_function, **td3_kwargs)
         if lambda_im < 0:
             raise ValueError(f"lambda_im must be >= 0, got {lambda_im}")
         self.lambda_im = float(lambda_im)
         self.critic_uses_controller_data = critic_uses_controller_data
+        self.q_filter = q_filter
 
     def _set_in_keys(self):
         super()._set_in_keys()
@@ -81,8 +86,23 @@ class TD3BCLoss(TD3Loss):
         _, batch = self._split(tensordict)
         if batch is None or self.lambda_im == 0:
             return torch.zeros((), device=self.max_action.device)
+        weight = self._q_filter_weight(batch) if self.q_filter else None
         return self.lambda_im * imitation_mse(self.actor_network, self.actor_network_params, batch,
-                                              self.tensor_keys.controller_action)
+                                              self.tensor_keys.controller_action, weight)
+
+    @torch.no_grad()
+    def _q_filter_weight(self, batch: TensorDictBase) -> torch.Tensor:
+        """``[N]`` 1.0 where the first critic rates the controller's action above the policy's, else 0."""
+        action_key = self.tensor_keys.controller_action
+        with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
+            policy_td = self.actor_network(batch.select(*self.actor_network.in_keys, strict=False).clone())
+        candidates = torch.stack([batch.select(*self.qvalue_network.in_keys, strict=False),
+                                  policy_td.select(*self.qvalue_network.in_keys, strict=False)], 0)
+        candidates.set(self.tensor_keys.action, torch.stack([batch.get(action_key), policy_td.get(action_key)], 0))
+        q = self._vmap_qvalue_network00(candidates.unsqueeze(0).expand(self.num_qvalue_nets, *candidates.shape),
+                                        self._cached_detach_qvalue_network_params)
+        q1 = q.get(self.tensor_keys.state_action_value)[0].squeeze(-1)  # [2, N]: controller, policy
+        return (q1[0] > q1[1]).float()
 
     def actor_loss(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, dict]:
         """TD3's actor term on the RL batch plus the imitation term; ``loss_imitation`` in the metadata."""
