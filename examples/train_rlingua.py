@@ -46,14 +46,15 @@ def parse_args(argv=None):
     p.add_argument("--seed", type=int, default=0)
     # RLingua (paper defaults for panda-gym)
     p.add_argument("--p-llm", type=float, default=0.25, help="initial probability of acting with the controller")
-    p.add_argument("--lambda-annl", type=float, default=0.99995, help="per-step decay of that probability")
+    p.add_argument("--lambda-annl", type=float, default=None,
+                   help="per-step decay of that probability (default: 0.99995 panda-gym, 0.999999 RLBench-like)")
     p.add_argument("--lambda-im", type=float, default=1.0, help="weight of the imitation term")
     p.add_argument("--controller", default=None, help="controller .py file (default: the task's shipped one)")
     p.add_argument("--no-controller", action="store_true", help="plain TD3(+HER): p_llm = 0, lambda_im = 0")
     p.add_argument("--critic-uses-controller-data", action="store_true")
     p.add_argument("--q-filter", action="store_true", help="imitate only where the critic prefers the controller")
     # TD3, stable-baselines3 defaults except gamma
-    p.add_argument("--gamma", type=float, default=0.975)
+    p.add_argument("--gamma", type=float, default=None, help="default: 0.975 panda-gym, 0.96 RLBench-like")
     p.add_argument("--lr", type=float, default=1e-3)
     p.add_argument("--batch-size", type=int, default=256)
     p.add_argument("--tau", type=float, default=0.005)
@@ -75,7 +76,12 @@ def parse_args(argv=None):
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--threads", type=int, default=1,
                    help="torch threads; 1 is fastest here: with 2, replay-buffer indexing was 14x slower on a busy 2-core machine")
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    # The paper's per-benchmark defaults.
+    panda = args.task.lower().startswith("panda")
+    args.gamma = args.gamma if args.gamma is not None else (0.975 if panda else 0.96)
+    args.lambda_annl = args.lambda_annl if args.lambda_annl is not None else (0.99995 if panda else 0.999999)
+    return args
 
 
 def main(argv=None) -> dict:
