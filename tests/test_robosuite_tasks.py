@@ -63,7 +63,9 @@ def run_episode(env, task, seed, policy):
 
 def test_public_api():
     assert len(RLBENCH_LIKE_TASKS) == 12 and len(set(RLBENCH_LIKE_TASKS)) == 12
-    assert RLBENCH_LIKE_TASKS[:3] == ("push_button", "open_drawer", "put_item_in_container")
+    assert RLBENCH_LIKE_TASKS[0] == "push_button" and RLBENCH_LIKE_TASKS[-1] == "phone_on_base"  # the paper's order
+    from torchrl_rlingua.envs import RLBENCH_LIKE_TASKS as exported, make_rlbench_like_env  # noqa: F401
+    assert exported == RLBENCH_LIKE_TASKS
     assert RLBENCH_ACTION_LAYOUT.dim == 7
     phys = RLBENCH_ACTION_LAYOUT.to_physical(np.ones(7))
     np.testing.assert_allclose(phys, [0.05] * 3 + [0.15] * 3 + [1.0])

@@ -41,7 +41,19 @@ def load_task_controller(task: str, path: str | None = None) -> Callable:
     return RLBENCH_CONTROLLERS[task]
 
 
-__all__ = [
+_ROBOSUITE_EXPORTS = ("RLBENCH_LIKE_TASKS", "RLBENCH_OBSERVATION_LAYOUTS", "RLBENCH_ACTION_LAYOUT", "make_rlbench_like_env")
+
+
+def __getattr__(name: str):
+    # robosuite is imported only when its tasks are asked for (it is slow to import).
+    if name in _ROBOSUITE_EXPORTS:
+        from . import robosuite_tasks
+
+        return getattr(robosuite_tasks, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = [*_ROBOSUITE_EXPORTS,
     "PANDA_ACTION_LAYOUTS", "PANDA_DISTANCE_THRESHOLDS", "PANDA_OBSERVATION_LAYOUTS", "PANDA_TASKS",
     "load_task_controller", "make_panda_env", "make_task_env", "panda_goal_reached", "panda_sparse_reward",
 ]

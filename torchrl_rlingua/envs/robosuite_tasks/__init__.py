@@ -6,7 +6,7 @@ path, and each task module's docstring for its scene and success condition).
 
 Public API:
 
-* :data:`RLBENCH_LIKE_TASKS`: the twelve task names (priority order).
+* :data:`RLBENCH_LIKE_TASKS`: the twelve task names, in the paper's order.
 * :func:`make_rlbench_like_env` -> a TorchRL env (``GymWrapper``) with entries ``observation``
   (float32 flat vector), ``success`` (bool [1]), ``reward``, ``done``/``terminated``/``truncated``.
 * :data:`RLBENCH_OBSERVATION_LAYOUTS` ``[task]``: named fields -> slices of ``"observation"``;
@@ -25,17 +25,17 @@ from .gym_env import RLBenchLikeGymEnv
 
 RLBENCH_LIKE_TASKS = (
     "push_button",
-    "open_drawer",
-    "put_item_in_container",
-    "close_drawer",
-    "slide_block_to_target",
-    "phone_on_base",
     "meat_off_grill",
     "close_jar",
+    "slide_block_to_target",
+    "put_item_in_container",
     "take_lid_off_saucepan",
+    "open_drawer",
+    "close_drawer",
     "take_usb_out_of_computer",
     "unplug_charger",
     "take_umbrella_out_of_umbrella_stand",
+    "phone_on_base",
 )
 
 #: task name -> (module, robosuite env class name); tasks not listed here are not implemented yet
