@@ -4,7 +4,7 @@
 
 Per task: ``<task>.png`` in the paper's style (success vs env steps; mean over seeds after an
 exponential moving average with smoothing 0.95, min–max band across seeds, the controller alone as
-a horizontal line) and rows of ``results.md``: env steps to 0.8 and to 0.9 eval success (median
+a horizontal line; the unsmoothed mean dotted, since EMA lags on short curves) and rows of ``results.md``: env steps to 0.8 and to 0.9 eval success (median
 and range over seeds; ">B" where a seed never got there within its budget B), final success, and
 the ratio of RLingua's median steps to TD3's.
 """
@@ -80,6 +80,8 @@ def plot_task(task: str, runs: dict, out: Path) -> None:
         high = [max(col) for col in zip(*smoothed)]
         line, = ax.plot(steps, mean, label=f"{LABELS.get(method, method)} ({len(seeds)} seeds)")
         ax.fill_between(steps, low, high, alpha=0.2, color=line.get_color())
+        raw = [statistics.mean(col) for col in zip(*(v[:length] for _, v in seeds.values()))]
+        ax.plot(steps, raw, color=line.get_color(), linewidth=0.8, alpha=0.5, linestyle=":")
     ax.set(title=task, xlabel="env steps", ylabel="eval success rate", ylim=(-0.02, 1.02))
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
@@ -131,9 +133,10 @@ def main(argv=None) -> None:
             continue
         plot_task(task_dir.name, runs, results / f"{task_dir.name}.png")
         lines += table_rows(task_dir.name, runs, results)
-    commands = sorted({(r / "command.txt").read_text().strip() for r in results.glob("*/*") if (r / "command.txt").exists()})
-    text = "\n".join(lines) + "\n\nCommands (one per run; `python` + these arguments):\n\n" + \
-        "\n".join(f"    {c}" for c in commands) + "\n"
+    commands = sorted({(r / "command.txt").read_text().strip().replace(f"{ROOT}/", "")
+                       for r in results.glob("*/*") if (r / "summary.json").exists() and (r / "command.txt").exists()})
+    text = "\n".join(lines) + "\n\nCommands, one per run (the controller alone: `python benchmarks/sweep.py --methods " + \
+        "controller`):\n\n" + "\n".join(f"    python {c}" for c in commands) + "\n"
     (results / "results.md").write_text(text)
     print(text)
 
