@@ -139,3 +139,17 @@ def test_tensordict_controller():
     out = module(td.clone())
     torch.testing.assert_close(out["action"], torch.full((3, 3), 0.5))
     assert out["controller_ok"].all()
+
+
+def test_sandboxed_controllers_pickle_for_multiprocess_collectors():
+    import pickle
+
+    from torchrl_rlingua.llm import compile_controller
+
+    source = "import numpy as np\n\ndef controller(gripper_position, target_position):\n    return target_position - gripper_position\n"
+    fn = compile_controller(source, inputs=["gripper_position", "target_position"])
+    clone = pickle.loads(pickle.dumps(fn))
+    layout, td = _batch(3)
+    outs = [ControllerModule(f, layout, PANDA_ACTION_LAYOUTS["PandaReach"])(td.clone()) for f in (fn, clone)]
+    torch.testing.assert_close(outs[0]["action"], outs[1]["action"])
+    assert outs[0]["controller_ok"].all()

@@ -27,8 +27,7 @@ def _controller_name(controller: Any) -> str:
 
 def _wanted_inputs(fn: Callable, available: tuple[str, ...]) -> tuple[str, ...]:
     """The named inputs ``fn`` takes (all of them when it takes ``**kwargs``)."""
-    target = fn if inspect.isfunction(fn) or inspect.ismethod(fn) else getattr(fn, "__call__", fn)
-    params = inspect.signature(target).parameters.values()
+    params = inspect.signature(fn).parameters.values()
     if any(p.kind is p.VAR_KEYWORD for p in params):
         return available
     names = tuple(p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY))

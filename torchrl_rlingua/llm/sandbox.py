@@ -1120,21 +1120,49 @@ def compile_controller(
     fn = ns.get(entry)
     if not inspect.isfunction(fn):
         raise UnsafeCodeError([Violation("entry-missing", f"{entry!r} is not a function after running the module")])
-    return _wrap(fn, guards, lim, source, entry, ns)
+    return _wrap(fn, guards, lim, source, entry, ns, (source, entry, inputs, allowed, lim))
 
 
-def _wrap(fn, guards: _Guards, lim, source, entry, ns) -> Callable:
-    st = guards.st
-    perf = time.perf_counter
-    limit, max_ticks, budget = lim["time_limit"], lim["max_ticks"], lim["alloc_budget"]
+def _wrap(fn, guards: _Guards, lim, source, entry, ns, rebuild: tuple) -> Callable:
+    return SandboxedController(fn, guards, lim, source, entry, ns, rebuild)
 
-    def sandboxed(*args, **kwargs):
-        st.deadline = perf() + limit
-        st.ticks = max_ticks
-        st.alloc = budget
+
+def _rebuild(source: str, entry: str, inputs, allowed_names, limits) -> Callable:
+    return compile_controller(source, entry=entry, inputs=inputs, allowed_names=allowed_names, **limits)
+
+
+class SandboxedController:
+    """The callable :func:`compile_controller` returns: the entry function behind the sandbox's guards.
+
+    It has the entry's signature (``inspect.signature`` reports it), so callers can pass named
+    inputs by parameter name. Pickling recompiles it from its source (so it can be sent to
+    multi-process collectors' workers); module-level state starts afresh there.
+    """
+
+    def __init__(self, fn, guards: _Guards, lim, source, entry, ns, rebuild: tuple):
+        self._fn, self._st, self._ns, self._rebuild_args = fn, guards.st, ns, rebuild
+        self._limit, self._max_ticks, self._budget = lim["time_limit"], lim["max_ticks"], lim["alloc_budget"]
+        self.__signature__ = inspect.signature(fn)
+        self.__name__ = entry
+        self.__qualname__ = f"sandboxed[{entry}]"
+        self.__doc__ = fn.__doc__
+        self.source, self.entry = source, entry
+        self.input_names = tuple(
+            p.name for p in self.__signature__.parameters.values()
+            if p.kind in (p.POSITIONAL_OR_KEYWORD, p.POSITIONAL_ONLY, p.KEYWORD_ONLY)
+        )
+        self.printed = self._st.printed
+        self.limits = dict(lim)
+        self.isolation = "inprocess"
+
+    def __call__(self, *args, **kwargs):
+        st = self._st
+        st.deadline = time.perf_counter() + self._limit
+        st.ticks = self._max_ticks
+        st.alloc = self._budget
         st.error = None
         try:
-            result = fn(*args, **kwargs)
+            result = self._fn(*args, **kwargs)
         except BaseException:
             if st.error is not None:
                 kind, message = st.error
@@ -1145,21 +1173,15 @@ def _wrap(fn, guards: _Guards, lim, source, entry, ns) -> Callable:
             raise kind(message)
         return result
 
-    sig = inspect.signature(fn)
-    sandboxed.__signature__ = sig
-    sandboxed.__name__ = entry
-    sandboxed.__qualname__ = f"sandboxed[{entry}]"
-    sandboxed.__doc__ = fn.__doc__
-    sandboxed.source = source
-    sandboxed.entry = entry
-    sandboxed.input_names = tuple(
-        p.name for p in sig.parameters.values() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.POSITIONAL_ONLY, p.KEYWORD_ONLY)
-    )
-    sandboxed.printed = st.printed
-    sandboxed.limits = dict(lim)
-    sandboxed.isolation = "inprocess"
-    sandboxed.get_global = lambda name, default=None: ns.get(name, default)
-    return sandboxed
+    def get_global(self, name: str, default=None):
+        """A module-level variable of the code (e.g. ``phase``)."""
+        return self._ns.get(name, default)
+
+    def __reduce__(self):
+        return _rebuild, self._rebuild_args
+
+    def __repr__(self) -> str:
+        return f"<sandboxed controller {self.entry}{self.__signature__}>"
 
 
 # --------------------------------------------------------------------------------------------
