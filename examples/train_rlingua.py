@@ -166,6 +166,7 @@ def main(argv=None) -> dict:
         (out / "progress.json").write_text(json.dumps(progress))
 
     stop_at = frames + args.stop_after if args.stop_after else None
+    loss_a = meta = None
     for batch in collector:
         n = batch.numel()
         frames += n
@@ -185,6 +186,9 @@ def main(argv=None) -> dict:
                     optim_actor.step()
                     target_update.step()
             logger.log_scalar("train/loss_qvalue", loss_q.item(), step=frames)
+            if meta is not None:
+                logger.log_scalar("train/loss_actor_total", loss_a.item(), step=frames)
+                logger.log_scalar("train/loss_imitation", meta["loss_imitation"].item(), step=frames)
         logger.log_scalar("train/p_llm", collector.p, step=frames)
         logger.log_scalar("train/from_controller", batch["from_controller"].float().mean().item(), step=frames)
         if frames >= next_eval:
