@@ -4,6 +4,7 @@
 
     rlingua synthesize PandaPush --llm http://127.0.0.1:8080/v1 --model qwen2.5-coder --feedback auto --rounds 2 --out out/push
     rlingua synthesize PandaPush --replay torchrl_rlingua/llm/dialogues --out out/push      # recorded dialogue
+    rlingua synthesize push_button --replay torchrl_rlingua/llm/dialogues --out out/button  # RLBench-like, code template
     rlingua tasks                                   # shipped task files
     rlingua prompt PandaPush [--design code_template] [--stage 1|2]
     rlingua check out/push/controller.py [--task PandaPush] [--episodes 100]
@@ -105,7 +106,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("synthesize", help="ask an LLM for a controller, evaluate it, give feedback, write it out")
-    s.add_argument("task", help="task name (PandaReach, PandaPush, PandaPickAndPlace, PandaSlide, PandaStack)")
+    s.add_argument("task", help="task name: PandaReach, PandaPush, PandaPickAndPlace, PandaSlide, PandaStack, or an "
+                                "RLBench-like robosuite task (push_button, open_drawer, ...; see `rlingua tasks`)")
     s.add_argument("--llm", metavar="URL", help="OpenAI-compatible base URL, e.g. http://127.0.0.1:8080/v1 "
                                                 "(default $OPENAI_BASE_URL, else api.openai.com)")
     s.add_argument("--model", help="model name (default $RLINGUA_MODEL or $OPENAI_MODEL)")

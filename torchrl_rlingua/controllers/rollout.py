@@ -1,5 +1,9 @@
 """Run a rule-based controller alone in a raw panda-gym v3 env and report how it does.
 
+(:func:`evaluate_controller` is also the entry point for the RLBench-like robosuite tasks,
+``"push_button"``, ...: it hands them to :mod:`torchrl_rlingua.controllers.rlbench_rollout`, which
+returns the same :class:`ControllerReport`. The rest of this docstring is about panda-gym.)
+
 The controller is a plain function of *named* inputs (see
 :data:`torchrl_rlingua.envs.panda_layouts.PANDA_OBSERVATION_LAYOUTS`) returning a physical action
 (metres of end-effector displacement, plus a finger-width change for the tasks with a gripper).
@@ -17,6 +21,7 @@ are meant as feedback, e.g. for an LLM that is revising a candidate controller.
 Command line::
 
     python -m torchrl_rlingua.controllers.rollout PandaPush --episodes 100
+    python -m torchrl_rlingua.controllers.rollout push_button --episodes 20
 """
 from __future__ import annotations
 
@@ -198,6 +203,13 @@ def _check_action(action, dim: int) -> np.ndarray:
     return action
 
 
+def is_rlbench_task(task: str) -> bool:
+    """True for the RLBench-like robosuite task names (``"push_button"``, ...)."""
+    from .rlbench import _TASKS
+
+    return task in _TASKS
+
+
 def evaluate_controller(
     task: str,
     controller: Callable,
@@ -209,15 +221,22 @@ def evaluate_controller(
     """Run ``controller`` alone for ``episodes`` seeded episodes of ``{task}-v3``.
 
     Args:
-        task: a panda-gym task (``"PandaPush"``, ``"PandaPush-v3"`` or ``"push"``).
+        task: a panda-gym task (``"PandaPush"``, ``"PandaPush-v3"`` or ``"push"``), or an RLBench-like
+            robosuite task (``"push_button"``, ...; evaluated by
+            :func:`torchrl_rlingua.controllers.rlbench_rollout.evaluate_rlbench_controller`).
         controller: ``f(<named inputs>) -> physical action``; see the module docstring.
         episodes: how many episodes; episode ``i`` is reset with seed ``seed + i``.
         seed: first reset seed.
-        max_steps: episode step limit; ``None`` keeps panda-gym's (50, or 100 for Stack).
+        max_steps: episode step limit; ``None`` keeps panda-gym's (50, or 100 for Stack) or the
+            RLBench-like task's horizon.
 
     Returns:
         a :class:`ControllerReport`.
     """
+    if is_rlbench_task(task):
+        from .rlbench_rollout import evaluate_rlbench_controller
+
+        return evaluate_rlbench_controller(task, controller, episodes=episodes, seed=seed, max_steps=max_steps)
     import gymnasium as gym
     import panda_gym  # noqa: F401  (registers the Panda*-v3 envs)
 
@@ -318,19 +337,24 @@ def evaluate_controller(
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description="Evaluate the shipped rule-based controller of a panda-gym task.")
-    parser.add_argument("task", help="PandaReach, PandaPush, PandaPickAndPlace, PandaSlide or PandaStack")
+    parser = argparse.ArgumentParser(description="Evaluate the shipped rule-based controller of a task.")
+    parser.add_argument("task", help="PandaReach, PandaPush, PandaPickAndPlace, PandaSlide, PandaStack or an "
+                                     "RLBench-like task (push_button, open_drawer, ...)")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-steps", type=int, default=None)
     args = parser.parse_args(argv)
 
-    from .panda import PANDA_CONTROLLERS
+    if is_rlbench_task(args.task):
+        from .rlbench import RLBENCH_CONTROLLERS
 
-    task = canonical_task(args.task)
-    report = evaluate_controller(
-        task, PANDA_CONTROLLERS[task], episodes=args.episodes, seed=args.seed, max_steps=args.max_steps
-    )
+        task, controller = args.task, RLBENCH_CONTROLLERS[args.task]
+    else:
+        from .panda import PANDA_CONTROLLERS
+
+        task = canonical_task(args.task)
+        controller = PANDA_CONTROLLERS[task]
+    report = evaluate_controller(task, controller, episodes=args.episodes, seed=args.seed, max_steps=args.max_steps)
     print(report.summary())
     if report.first_error:
         print("first controller error:\n" + report.first_error)

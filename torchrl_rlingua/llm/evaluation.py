@@ -1,5 +1,7 @@
 """Check a candidate controller before accepting it (dry run) and evaluate it alone in the simulator.
 
+Both simulators: panda-gym tasks and the RLBench-like robosuite tasks (``task.simulator``).
+
 :func:`dry_run` calls the controller on observations sampled from the real env and checks the
 output's shape, finiteness and limits. :func:`evaluate_candidate` runs N seeded episodes through
 :func:`torchrl_rlingua.controllers.rollout.evaluate_controller` with a tracer around the controller
@@ -50,18 +52,30 @@ def _wanted(fn: Callable, names) -> Optional[list]:
 
 
 def _env_names(task: TaskSpec):
+    if task.simulator == "robosuite":
+        from ..envs.robosuite_tasks import RLBENCH_OBSERVATION_LAYOUTS
+
+        return RLBENCH_OBSERVATION_LAYOUTS[task.name]
     from ..envs.panda_layouts import PANDA_OBSERVATION_LAYOUTS
 
     return PANDA_OBSERVATION_LAYOUTS[task.name]
 
 
-def sample_observations(task: TaskSpec, n: int = 24, seed: int = 10_000) -> list:
-    """``n`` named-input dicts from the real env: a few seeded resets, then random actions."""
+def _make_env(task: TaskSpec):
+    if task.simulator == "robosuite":
+        from ..envs.robosuite_tasks import make_gym_env
+
+        return make_gym_env(task.name)
     import gymnasium as gym
     import panda_gym  # noqa: F401
 
+    return gym.make(f"{task.name}-v3")
+
+
+def sample_observations(task: TaskSpec, n: int = 24, seed: int = 10_000) -> list:
+    """``n`` named-input dicts from the real env: a few seeded resets, then random actions."""
     layout = _env_names(task)
-    env = gym.make(f"{task.name}-v3")
+    env = _make_env(task)
     rng = np.random.default_rng(seed)
     out = []
     try:
@@ -216,6 +230,10 @@ def _jsonable(x):
 
 
 def _max_steps(task: TaskSpec) -> int:
+    if task.simulator == "robosuite":
+        from ..envs.robosuite_tasks import RLBENCH_TASK_CLASSES
+
+        return int(RLBENCH_TASK_CLASSES[task.name].horizon_default)
     import gymnasium as gym
     import panda_gym  # noqa: F401
 
@@ -263,8 +281,12 @@ def _analyse(task: TaskSpec, calls: list, report, max_steps: int) -> dict:
         if w >= 5:
             net = float(np.linalg.norm(g[-1] - g[-1 - w]))
             path = float(np.sum(np.linalg.norm(np.diff(g[-1 - w:], axis=0), axis=1)))
-            acts = [r["action"][:3] for r in ep[-w:] if r.get("action") is not None and r["action"].shape == limits.shape]
-            commanded = float(np.mean([np.linalg.norm(np.clip(x, -limits[:3], limits[:3])) for x in acts])) if acts else 0.0
+            acts = [r["action"] for r in ep[-w:] if r.get("action") is not None and r["action"].shape == limits.shape]
+            commanded = float(np.mean([np.linalg.norm(np.clip(x[:3], -limits[:3], limits[:3])) for x in acts])) if acts else 0.0
+            if task.simulator == "robosuite" and acts:
+                # turning in place is motion too: count a rotation command as its arc at 0.1 m
+                turned = float(np.mean([np.linalg.norm(np.clip(x[3:6], -limits[3:6], limits[3:6])) for x in acts]))
+                commanded = max(commanded, 0.1 * turned)
             kind = None
             if net < 0.005 and commanded < 0.002:
                 kind = "idle"          # the controller asks for (almost) no motion
@@ -289,7 +311,8 @@ def evaluate_candidate(task: TaskSpec, fn: Callable, *, code: str = "", round_in
                        seed: int = 0, dry: Optional[DryRunReport] = None) -> CandidateResult:
     """Run ``fn`` alone for ``episodes`` seeded episodes and analyse the failures."""
     if not task.simulated:
-        raise NotImplementedError(f"simulator evaluation is implemented for panda-gym tasks only, not {task.name!r}")
+        raise NotImplementedError(f"simulator evaluation is implemented for panda-gym and the RLBench-like "
+                                  f"robosuite tasks only, not {task.name!r}")
     from ..controllers.rollout import evaluate_controller
 
     tracer = _Tracer(fn, _env_names(task).names)

@@ -85,6 +85,8 @@ def _failure_bullets(task: TaskSpec, result: CandidateResult, phases: Optional[d
     d = r.diagnostics
     failed = max(1, int(sum(not s for s in r.successes)))
     has_objects = any(k.startswith("frac_never_moved/") for k in d)
+    if task.simulator == "robosuite":
+        return _rlbench_object_bullets(d) + _behaviour_bullets(task, result, phases, True, failed)
     grasp_task = any(k.startswith("frac_lifted/") for k in d)
     out = []
 
@@ -116,6 +118,14 @@ def _failure_bullets(task: TaskSpec, result: CandidateResult, phases: Optional[d
             out.append(f"in {_pct(value)} of them the {_n(obj)} fell off the table (it was pushed, struck or "
                        "dropped too hard, or in the wrong direction)")
 
+    return out + _behaviour_bullets(task, result, phases, has_objects, failed)
+
+
+def _behaviour_bullets(task: TaskSpec, result: CandidateResult, phases: Optional[dict], has_objects: bool,
+                       failed: int) -> list:
+    """How the gripper behaved at the end of the failed episodes (stalls, phases, time): both simulators."""
+    r, a = result.report, result.analysis or {}
+    out = []
     if not has_objects and a.get("moved_away"):
         out.append(f"in {a['moved_away']} of them the gripper ended farther from the target than it started: "
                    "it moves in the wrong direction")
@@ -162,4 +172,40 @@ def _failure_bullets(task: TaskSpec, result: CandidateResult, phases: Optional[d
                    "remaining distance and let the limit cut it)")
     elif full >= 0.8 * failed:
         out.append(f"{full} of them ran until the {result.max_steps}-step limit")
+    return out
+
+
+def _rlbench_object_bullets(d: dict) -> list:
+    """Distances and object motion of the failed episodes of an RLBench-like task (from
+    :mod:`torchrl_rlingua.controllers.rlbench_rollout`'s diagnostics)."""
+    out = []
+    main = next((k.split("/", 1)[1] for k in d if k.startswith("moved/")), None)
+    for key, dist in d.items():
+        if not key.startswith("final_dist/gripper-"):
+            continue
+        obj = key.split("-", 1)[1]
+        text = f"at the end the gripper was {dist:.3f} m from the {_n(obj)}"
+        if obj == main and f"min_dist/gripper-{obj}" in d:
+            text += f" (the closest it got was {d[f'min_dist/gripper-{obj}']:.3f} m)"
+        out.append(text)
+    if main is None:
+        return out
+    never = d.get(f"frac_never_moved/{main}", 0.0)
+    if never >= 0.3:
+        out.append(f"in {_pct(never)} of them the {_n(main)} never moved at all: the gripper did not get it to move")
+    out.append(f"the {_n(main)} ended {d.get(f'moved/{main}', 0.0):.3f} m from where it started, and its highest "
+               f"rise above its starting height was {d.get(f'max_rise/{main}', 0.0):.3f} m")
+    for key, dist in d.items():
+        if key.startswith("final_dist/") and not key.startswith("final_dist/gripper-"):
+            x, y = key.split("/", 1)[1].split("-", 1)
+            text = f"at the end the {_n(x)} was {dist:.3f} m (horizontally) from the {_n(y)}"
+            if f"min_dist/{x}-{y}" in d:
+                text += f"; the closest it ever got was {d[f'min_dist/{x}-{y}']:.3f} m"
+            out.append(text)
+    off = d.get(f"frac_off_table/{main}", 0.0)
+    if off > 0:
+        out.append(f"in {_pct(off)} of them the {_n(main)} fell off the table")
+    closed = d.get("frac_ended_closed")
+    if closed is not None:
+        out.append(f"at the end the fingers were closed in {_pct(closed)} of them and open in the others")
     return out

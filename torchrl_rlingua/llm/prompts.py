@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 
 from .tasks import TaskSpec
 
-__all__ = ["PromptSet", "build_prompts", "feedback_prompt", "repair_prompt", "parse_phases", "COMPONENTS"]
+__all__ = ["PromptSet", "build_prompts", "feedback_prompt", "repair_prompt", "parse_phases", "COMPONENTS",
+           "code_template_example"]
 
 COMPONENTS = {
     "P-1": "robot information", "P-2": "task description", "P-3": "question", "P-4": "response template",
@@ -86,13 +87,31 @@ def build_prompts(task: TaskSpec, entry: str = "controller") -> PromptSet:
         prims = describe_primitives()
         if not prims:
             raise RuntimeError("the code-template design needs torchrl_rlingua.controllers.rlbench.primitives")
-        p9 = _fill(ct["intro"].strip("\n"), primitives=prims, **values)
-        p9 += "\n\n```python\n" + ct["example"].strip("\n") + "\n```"
+        example_title, example_code = code_template_example(task)
+        p9 = _fill(ct["intro"].strip("\n"), primitives=prims, example_title=example_title, **values)
+        p9 += "\n\n```python\n" + example_code.strip("\n") + "\n```"
         parts.append(p9)
         components["P-9"] = p9
     stage2 = "\n\n".join(parts)
     return PromptSet(task=task.name, design=task.design, system=fam.system, stage1=stage1, stage2=stage2,
                      components=components)
+
+
+def code_template_example(task: TaskSpec) -> tuple:
+    """``(title, code)`` of the P-9 example: the shipped controller of the task file's
+    ``[code_template] example_task`` (as self-contained code-template source, titled by that task's
+    ``title``), else the family's own ``example`` and ``example_title``."""
+    ct = task.family.section("code_template")
+    if task.example_task:
+        if task.example_task == task.name:
+            raise ValueError(f"{task.path}: the P-9 example must be another task's controller, not {task.name!r}'s own")
+        from .primitives import shipped_template_code
+        from .tasks import load_task
+
+        other = load_task(task.example_task)
+        title = other.title or other.name.replace("_", " ")
+        return title, shipped_template_code(other.name)
+    return ct.get("example_title", "another task"), ct["example"]
 
 
 def feedback_prompt(feedback: str, round_index: int) -> str:

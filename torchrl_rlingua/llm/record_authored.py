@@ -1,4 +1,5 @@
-"""Regenerate the shipped dialogues (``dialogues/<Task>.json``) of the five panda-gym tasks.
+"""Regenerate the shipped dialogues (``dialogues/<Task>.json``) of the five panda-gym tasks and the
+twelve RLBench-like robosuite tasks.
 
 No LLM was reachable when this package was written, so the assistant turns of these dialogues were
 *authored by a human engineer as an LLM's answers to the pipeline's own prompts*: a stage-1 phase
@@ -12,10 +13,19 @@ The user turns are the pipeline's: the current prompts (P-1..P-7) and its automa
 computed from seeded rollouts. So whenever the prompts, the feedback writer or a shipped controller
 change, rerun::
 
-    python -m torchrl_rlingua.llm.record_authored            # all five tasks
-    python -m torchrl_rlingua.llm.record_authored PandaPush  # one
+    python -m torchrl_rlingua.llm.record_authored              # all seventeen tasks
+    python -m torchrl_rlingua.llm.record_authored PandaPush    # one
+    python -m torchrl_rlingua.llm.record_authored --rlbench    # the twelve RLBench-like tasks
 
-and ``tests/test_llm_dialogues.py`` checks that the shipped dialogues are up to date.
+and ``tests/test_llm_dialogues.py`` / ``tests/test_llm_rlbench.py`` check that the shipped dialogues
+are up to date.
+
+The RLBench-like dialogues (``push_button``, ...; code-template design, answers in
+:mod:`torchrl_rlingua.llm._rlbench_authored`) end with the shipped controller
+``torchrl_rlingua/controllers/rlbench/<task>.py`` as self-contained code-template source
+(:func:`torchrl_rlingua.llm.primitives.shipped_template_code`: docstring, ``SUCCESS_RATE`` and the
+package imports removed, a shared helper module inlined); their rounds are measured over
+``RLBENCH_EPISODES`` seeded episodes.
 """
 from __future__ import annotations
 
@@ -35,12 +45,24 @@ MODEL = "none (authored stand-in)"
 EPISODES = 20   # = the CLI's default, so `rlingua synthesize T --replay ... --feedback auto` reproduces the record
 SEED = 0
 
+RLBENCH_EPISODES = 10  # per round of an RLBench-like dialogue (kept small: CPU time)
+
 _MODULES = {"PandaReach": "reach", "PandaPush": "push", "PandaPickAndPlace": "pick_and_place",
             "PandaSlide": "slide", "PandaStack": "stack"}
+from ..controllers.rlbench import _TASKS as RLBENCH_TASKS  # noqa: E402  (push_button, ...)
+
+ALL_TASKS = list(_MODULES) + list(RLBENCH_TASKS)
 
 
 def shipped_controller_code(task: str) -> str:
-    """The shipped controller's source without its module docstring (what the dialogue's final reply contains)."""
+    """The shipped controller's source without its module docstring (what the dialogue's final reply contains).
+
+    For an RLBench-like task: :func:`torchrl_rlingua.llm.primitives.shipped_template_code`.
+    """
+    if task in RLBENCH_TASKS:
+        from .primitives import shipped_template_code
+
+        return shipped_template_code(task)
     mod = importlib.import_module(f"torchrl_rlingua.controllers.panda.{_MODULES[task]}")
     source = Path(mod.__file__).read_text()
     tree = ast.parse(source)
@@ -245,9 +267,19 @@ REVISIONS = {
 }
 
 
+def _authored(task: str):
+    """``(phases, drafts, intros, revisions)`` tables that hold ``task``."""
+    if task in RLBENCH_TASKS:
+        from . import _rlbench_authored as rb
+
+        return rb.PHASES, rb.DRAFTS, rb.INTROS, rb.REVISIONS
+    return PHASES, DRAFTS, INTROS, REVISIONS
+
+
 def authored_replies(task: str) -> list:
     """The assistant turns of ``task``'s dialogue, in order."""
     final = shipped_controller_code(task)
+    PHASES, DRAFTS, INTROS, REVISIONS = _authored(task)
     drafts = DRAFTS[task]
     intro, outro = INTROS[task]
     replies = [PHASES[task]]
@@ -266,7 +298,9 @@ def record(task: str, out_dir: Path = DIALOGUES_DIR, *, echo=print) -> Path:
     replies = authored_replies(task)
     client = ScriptedClient(replies, model=MODEL, responder=RESPONDER)
     work = out_dir / f".work_{task}"
-    result = synthesize(spec, client, feedback="auto", rounds=len(DRAFTS[task]), episodes=EPISODES, seed=SEED,
+    rlbench = task in RLBENCH_TASKS
+    result = synthesize(spec, client, feedback="auto", rounds=len(_authored(task)[1][task]),
+                        episodes=RLBENCH_EPISODES if rlbench else EPISODES, seed=SEED,
                         out_dir=work, responder=RESPONDER, stop_at_target=True, max_repairs=0,
                         echo=lambda s: None)
     final = shipped_controller_code(task)
@@ -277,8 +311,10 @@ def record(task: str, out_dir: Path = DIALOGUES_DIR, *, echo=print) -> Path:
     if client._replies:
         raise RuntimeError(f"{task}: {len(client._replies)} authored replies were not used")
     t = result.transcript
-    t.notes.update({"how_recorded": "python -m torchrl_rlingua.llm.record_authored", "controller_source":
-                    f"torchrl_rlingua/controllers/panda/{_MODULES[task]}.py (module docstring removed)"})
+    source = (f"torchrl_rlingua/controllers/rlbench/{task}.py (as self-contained code-template source: module "
+              "docstring, SUCCESS_RATE and package imports removed, shared helper inlined)") if rlbench else \
+        f"torchrl_rlingua/controllers/panda/{_MODULES[task]}.py (module docstring removed)"
+    t.notes.update({"how_recorded": "python -m torchrl_rlingua.llm.record_authored", "controller_source": source})
     path = t.save(out_dir / f"{task}.json")
     for f in sorted(work.iterdir()):
         f.unlink()
@@ -290,10 +326,15 @@ def record(task: str, out_dir: Path = DIALOGUES_DIR, *, echo=print) -> Path:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("tasks", nargs="*", default=list(_MODULES))
+    p.add_argument("tasks", nargs="*", default=None, help="default: all of them")
+    p.add_argument("--rlbench", action="store_true", help="only the twelve RLBench-like tasks")
     p.add_argument("--out", type=Path, default=DIALOGUES_DIR)
     args = p.parse_args(argv)
-    for task in args.tasks:
+    tasks = args.tasks or (list(RLBENCH_TASKS) if args.rlbench else ALL_TASKS)
+    unknown = [t for t in tasks if t not in ALL_TASKS]
+    if unknown:
+        p.error(f"unknown task(s) {unknown}; known: {ALL_TASKS}")
+    for task in tasks:
         record(task, args.out)
     return 0
 

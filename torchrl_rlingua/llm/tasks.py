@@ -84,7 +84,12 @@ class TaskSpec:
         action_fields: ``[(name, size, scale), ...]``: the controller's output layout.
         description: P-2. template_hints: the task's part of P-5. feedback_notes: P-8 notes.
         success_target: the feedback loop stops at this success rate.
-        simulated: True when :mod:`torchrl_rlingua.controllers.rollout` can evaluate it (panda-gym).
+        simulated: True when :mod:`torchrl_rlingua.controllers.rollout` can evaluate it (a panda-gym
+            task or one of the RLBench-like robosuite tasks).
+        simulator: ``"panda-gym"``, ``"robosuite"`` (the RLBench-like tasks) or None (prompts only).
+        title: a one-line summary of the task (names it when its controller is another task's P-9 example).
+        example_task: code-template design: the task whose shipped controller is the P-9 example
+            (``None``: the family's own example).
     """
 
     name: str
@@ -99,6 +104,9 @@ class TaskSpec:
     success_target: float = 0.9
     path: Optional[Path] = None
     simulated: bool = False
+    simulator: Optional[str] = None
+    title: str = ""
+    example_task: Optional[str] = None
 
     @property
     def has_gripper(self) -> bool:
@@ -132,6 +140,20 @@ def load_family(name_or_path) -> Family:
 def list_tasks() -> list:
     """Names of the shipped task files."""
     return sorted(p.stem for p in TASKS_DIR.glob("*.toml"))
+
+
+def rlbench_task_names() -> tuple:
+    """The RLBench-like robosuite task names (``push_button``, ...), without importing robosuite."""
+    from ..controllers.rlbench import _TASKS
+
+    return tuple(_TASKS)
+
+
+def _rlbench_interface(name: str):
+    """``(field sizes, action layout)`` of an RLBench-like task (imports robosuite)."""
+    from ..envs.robosuite_tasks import RLBENCH_ACTION_LAYOUT, RLBENCH_TASK_CLASSES
+
+    return dict(RLBENCH_TASK_CLASSES[name].field_sizes()), RLBENCH_ACTION_LAYOUT
 
 
 def _task_path(task: str) -> Path:
@@ -169,11 +191,11 @@ def load_task(task: str, *, design: Optional[str] = None, task_file=None) -> Tas
     if design not in family.designs:
         raise TaskFileError(f"robot family {family.name!r} does not support the {design!r} design (it has {family.designs})")
 
-    simulated = False
+    simulated, simulator = False, None
     from ..envs.panda_layouts import PANDA_ACTION_LAYOUTS, PANDA_OBSERVATION_LAYOUTS, PANDA_TASKS
 
     if name in PANDA_TASKS:
-        simulated = True
+        simulated, simulator = True, "panda-gym"
         layout = PANDA_OBSERVATION_LAYOUTS[name]
         sizes_all = {n: f.size for n, f in layout.fields.items()}
         action_fields = [(f.name, f.size, f.scale) for f in PANDA_ACTION_LAYOUTS[name].fields]
@@ -182,6 +204,20 @@ def load_task(task: str, *, design: Optional[str] = None, task_file=None) -> Tas
         if unknown:
             raise TaskFileError(f"{path}: inputs {unknown} are not named inputs of {name} (it has {list(layout.names)})")
         sizes = {n: sizes_all[n] for n in inputs}
+    elif name in rlbench_task_names():
+        simulated, simulator = True, "robosuite"
+        sizes_all, act_layout = _rlbench_interface(name)
+        inputs = list(data.get("inputs", sizes_all))
+        unknown = [n for n in inputs if n not in sizes_all]
+        if unknown:
+            raise TaskFileError(f"{path}: inputs {unknown} are not named inputs of {name} (it has {list(sizes_all)})")
+        sizes = {n: int(sizes_all[n]) for n in inputs}
+        # the prompt's names of the action parts come from the family; sizes and scales must be the env's
+        action_fields = [tuple(f) for f in data.get("action_fields", family.data.get("action_fields", []))]
+        env_fields = [(f.size, f.scale) for f in act_layout.fields]
+        if [(int(s), float(c)) for _, s, c in action_fields] != [(int(s), float(c)) for s, c in env_fields]:
+            raise TaskFileError(f"{path}: the action layout {action_fields} does not match the env's "
+                                f"{[(f.name, f.size, f.scale) for f in act_layout.fields]}")
     else:
         inputs = list(data.get("inputs", []))
         if not inputs:
@@ -215,6 +251,9 @@ def load_task(task: str, *, design: Optional[str] = None, task_file=None) -> Tas
         success_target=float(data.get("success_target", 0.9)),
         path=path,
         simulated=simulated,
+        simulator=simulator,
+        title=str(data.get("title", "")).strip(),
+        example_task=data.get("code_template", {}).get("example_task"),
     )
     spec.extra_descriptions = dict(data.get("input_descriptions", {}))
     return spec

@@ -1,7 +1,7 @@
 """push_button controller (code-template style: phase flags from the observation + ``get_action``).
 
 Close the gripper (a flat fingertip pad), hover 6 cm above the button cap, then push straight down to
-1.8 cm below the cap's centre (the cap is 2 cm tall) until the 8 mm press registers.
+1.8 cm below the cap's centre (the cap is 2 cm tall) until the 10 mm press registers.
 
 Measured success (50 seeded episodes, seeds 0..49):
 ``PYTHONPATH=. python -m torchrl_rlingua.controllers.rlbench.evaluate push_button --episodes 50``
