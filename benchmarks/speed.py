@@ -7,7 +7,7 @@ Both train PandaReach with one gradient update per env step, batch 256, [400, 30
 "future" 0.8, learning starts at 100 steps; runs alternate (ours, SB3, ours, ...) in fresh
 processes and the medians are reported. ``--collector`` also times collection alone: a stock
 ``torchrl.collectors.Collector`` with the exploration policy vs ``LLMMixedCollector`` (p = 0.25,
-routing into two HER buffers), and raw gymnasium stepping.
+routing into two HER buffers), and raw gymnasium stepping, alternating within one process.
 """
 from __future__ import annotations
 
@@ -53,11 +53,13 @@ def sb3(steps: int, extra: list[str]) -> float:
     return steps / (time.perf_counter() - started)
 
 
-def collection(steps: int, extra: list[str]) -> dict:
+def collection(steps: int, extra: list[str], rounds: int = 3) -> dict:
+    """Collection alone, alternating raw gymnasium / stock Collector / LLMMixedCollector ``rounds`` times."""
     import functools
 
     import gymnasium as gym
     import panda_gym  # noqa: F401
+    import torch
     from torchrl.collectors import Collector
     from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
@@ -67,41 +69,50 @@ def collection(steps: int, extra: list[str]) -> dict:
     from torchrl_rlingua.envs import load_task_controller, make_panda_env
     from torchrl_rlingua.models import make_exploration_policy, make_td3_actor_critic
 
+    torch.set_num_threads(1)
     task = "PandaReach"
     make = functools.partial(make_panda_env, task)
     env = make(seed=0)
     actor, _ = make_td3_actor_critic(env)
     policy = make_exploration_policy(actor, env.action_spec)
-    out = {}
-
-    raw = gym.make(f"{task}-v3")
-    raw.reset(seed=0)
-    started = time.perf_counter()
-    for _ in range(steps):
-        _, _, term, trunc, _ = raw.step(raw.action_space.sample())
-        if term or trunc:
-            raw.reset()
-    out["raw_gym_steps_per_s"] = steps / (time.perf_counter() - started)
-
-    stock = Collector(make, policy, frames_per_batch=50, total_frames=steps)
-    started = time.perf_counter()
-    for _ in stock:
-        pass
-    out["stock_collector_steps_per_s"] = steps / (time.perf_counter() - started)
-    stock.shutdown()
-
     controller = ControllerModule(load_task_controller(task), env.observation_layout, env.action_layout)
-    store = GoalStore(2 * steps, 3)
-    relabel = GoalRelabel(store, env.goal_reward_fn, env.goal_success_fn)
-    buffers = [TensorDictReplayBuffer(storage=LazyTensorStorage(steps), transform=relabel) for _ in range(2)]
-    mixed = LLMMixedCollector(make, policy, controller, DecayingBernoulliSelector(0.25, 1.0), frames_per_batch=50,
-                              total_frames=steps, llm_buffer=buffers[0], rl_buffer=buffers[1], goal_store=store)
-    started = time.perf_counter()
-    for _ in mixed:
-        pass
-    out["mixed_collector_steps_per_s"] = steps / (time.perf_counter() - started)
-    mixed.shutdown()
+
+    def raw() -> float:
+        gym_env = gym.make(f"{task}-v3")
+        gym_env.reset(seed=0)
+        started = time.perf_counter()
+        for _ in range(steps):
+            _, _, term, trunc, _ = gym_env.step(gym_env.action_space.sample())
+            if term or trunc:
+                gym_env.reset()
+        return steps / (time.perf_counter() - started)
+
+    def timed(collector) -> float:
+        started = time.perf_counter()
+        for _ in collector:
+            pass
+        rate = steps / (time.perf_counter() - started)
+        collector.shutdown()
+        return rate
+
+    def stock() -> float:
+        return timed(Collector(make, policy, frames_per_batch=50, total_frames=steps))
+
+    def mixed() -> float:
+        store = GoalStore(2 * steps, 3)
+        relabel = GoalRelabel(store, env.goal_reward_fn, env.goal_success_fn)
+        buffers = [TensorDictReplayBuffer(storage=LazyTensorStorage(steps), transform=relabel) for _ in range(2)]
+        return timed(LLMMixedCollector(make, policy, controller, DecayingBernoulliSelector(0.25, 1.0),
+                                       frames_per_batch=50, total_frames=steps, llm_buffer=buffers[0],
+                                       rl_buffer=buffers[1], goal_store=store))
+
+    rates = {"raw_gym": [], "stock_collector": [], "mixed_collector": []}
+    for _ in range(rounds):
+        for name, fn in (("raw_gym", raw), ("stock_collector", stock), ("mixed_collector", mixed)):
+            rates[name].append(fn())
+    out = {f"{k}_steps_per_s": statistics.median(v) for k, v in rates.items()}
     out["mixed_overhead_vs_stock"] = out["stock_collector_steps_per_s"] / out["mixed_collector_steps_per_s"] - 1
+    out["runs"] = rates
     return out
 
 
@@ -134,7 +145,7 @@ def main(argv=None) -> None:
     report["speedup"] = report["ours"] / report["sb3"]
     report["runs"] = results
     if args.collector:
-        report["collection"] = [in_subprocess("collection", args.steps, []) for _ in range(args.repeats)]
+        report["collection"] = in_subprocess("collection", args.steps, [])
     print(json.dumps(report, indent=2))
 
 

@@ -53,23 +53,29 @@ class TransitionRouter(nn.Module):
             self._write(flat)
             return
         traj_ids = flat.get(TRAJ_IDS).reshape(-1)
+        done = flat.get(("next", "done")).reshape(flat.shape[0], -1).any(-1)
+        finished = []
         for tid in torch.unique(traj_ids).tolist():
-            part = flat[traj_ids == tid]
-            self._pending.setdefault(tid, []).append(part)
-            if bool(part[-1].get(("next", "done")).any()):
-                self._write_episode(tid)
+            rows = traj_ids == tid
+            self._pending.setdefault(tid, []).append(flat[rows])
+            if bool(done[rows][-1]):
+                finished.append(self._close_episode(tid))
+        if finished:
+            self._write(torch.cat(finished, 0))
 
     def flush(self) -> None:
         """Write every incomplete episode as if it had been truncated now."""
-        for tid in list(self._pending):
-            self._write_episode(tid)
+        finished = [self._close_episode(tid) for tid in list(self._pending)]
+        if finished:
+            self._write(torch.cat(finished, 0))
 
-    def _write_episode(self, tid: int) -> None:
+    def _close_episode(self, tid: int) -> TensorDictBase:
+        """Store a finished episode's goals and tag its steps with their goal-store positions."""
         episode = torch.cat(self._pending.pop(tid), 0)
         index, end = self.goal_store.write_episode(episode.get(self.achieved_goal_key), tid)
         episode.set(HER_INDEX, index)
         episode.set(HER_END, end)
-        self._write(episode)
+        return episode
 
     def _write(self, flat: TensorDictBase) -> None:
         if self.exclude_keys:
