@@ -16,7 +16,8 @@ import statistics
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (+HER)", "controller": "controller alone"}
+LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (+HER)", "controller": "controller alone",
+          "rlingua+critic_ctrl": "RLingua, critic also on R_LLM (ablation)"}
 
 
 def read_curve(run: Path) -> tuple[list[int], list[float]]:
@@ -95,7 +96,7 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
     for method, seeds in runs.items():
         if method.startswith("controller"):
             values = [c[1][0] for c in seeds.values()]
-            rows.append(f"| {task} | {LABELS.get(method, method)} | – | – | {statistics.median(values):.2f} | – | {len(values)} |")
+            rows.append(f"| {task} | {LABELS.get(method, method)} | – | – | {statistics.median(values):.2f} | – | – | {len(values)} |")
             continue
         budget = max(s[-1] for s, _ in seeds.values())
         cells = []
@@ -104,7 +105,9 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
             cells.append(text)
             medians[(method, threshold)] = med
         final = statistics.median(v[-1] for _, v in seeds.values())
-        rows.append(f"| {task} | {LABELS.get(method, method)} | {cells[0]} | {cells[1]} | {final:.2f} | RATIO:{method} | {len(seeds)} |")
+        best = statistics.median(max(v) for _, v in seeds.values())
+        rows.append(f"| {task} | {LABELS.get(method, method)} | {cells[0]} | {cells[1]} | {final:.2f} | {best:.2f} "
+                    f"| RATIO:{method} | {len(seeds)} |")
     for i, row in enumerate(rows):
         if "RATIO:" in row:
             method = row.split("RATIO:")[1].split(" ")[0]
@@ -125,8 +128,9 @@ def main(argv=None) -> None:
     p.add_argument("--results", default=str(ROOT / "benchmarks" / "results"))
     args = p.parse_args(argv)
     results = Path(args.results)
-    lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) | steps-to-0.8 ratio vs TD3 | seeds |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) | best eval (median) "
+             "| steps-to-0.8 ratio vs TD3 | seeds |",
+             "|---|---|---|---|---|---|---|---|"]
     for task_dir in sorted(d for d in results.iterdir() if d.is_dir()):
         runs = collect(task_dir)
         if not runs:
