@@ -16,7 +16,7 @@ import statistics
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (+HER)", "controller": "controller alone",
+LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller; +HER on goal tasks)", "controller": "controller alone",
           "rlingua+critic_ctrl": "RLingua, critic also on R_LLM (ablation)"}
 
 
