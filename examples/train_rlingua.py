@@ -74,8 +74,9 @@ def parse_args(argv=None):
     p.add_argument("--stop-after", type=int, default=None,
                    help="checkpoint and stop after this many env steps (time-limited jobs); resume with --resume")
     p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--threads", type=int, default=1,
-                   help="torch threads; 1 is fastest here: with 2, replay-buffer indexing was 14x slower on a busy 2-core machine")
+    p.add_argument("--threads", type=int, default=None,
+                   help="torch threads (default: torch's). Use 1 when other jobs share the cores: replay-buffer "
+                        "indexing with 2 threads was 14x slower on a busy 2-core machine; idle, 2 threads are 25%% faster")
     args = p.parse_args(argv)
     # The paper's per-benchmark defaults.
     panda = args.task.lower().startswith("panda")
@@ -91,7 +92,8 @@ def main(argv=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(vars(args), indent=2))
     torch.manual_seed(args.seed)
-    torch.set_num_threads(args.threads)
+    if args.threads:
+        torch.set_num_threads(args.threads)
 
     # Env and controller. --no-controller keeps the controller in the loop with p = 0, so both
     # methods run the same code.
