@@ -1,11 +1,14 @@
 """Training-loop speed, side by side in one run: this library vs stable-baselines3's TD3+HER.
 
-    pip install "stable-baselines3==2.9.*"     # optional benchmark dependency
+    pip install -e ".[bench]"                  # stable-baselines3, an optional benchmark dependency
     python benchmarks/speed.py --steps 2000 --repeats 3
+    python benchmarks/speed.py --variant fp32= --variant "bf16=--precision bf16" --floor
 
 Both train PandaReach with one gradient update per env step, batch 256, [400, 300] MLPs, HER
-"future" 0.8, learning starts at 100 steps; runs alternate (ours, SB3, ours, ...) in fresh
-processes and the medians are reported. ``--collector`` also times collection alone: a stock
+"future" 0.8, learning starts at 100 steps; runs alternate (each ``--variant`` of ours, SB3, ...)
+in fresh processes and the medians are reported. ``--floor`` also times a bare hand-written
+PyTorch TD3 update with the same networks and batch (no env, no replay buffer, no TensorDict):
+the compute floor a training loop cannot go below on this CPU. ``--collector`` also times collection alone: a stock
 ``torchrl.collectors.Collector`` with the exploration policy vs ``LLMMixedCollector`` (p = 0.25,
 routing into two HER buffers), and raw gymnasium stepping, alternating within one process.
 """
@@ -30,10 +33,11 @@ def ours(steps: int, extra: list[str]) -> float:
     train = module_from_spec(spec)
     spec.loader.exec_module(train)
     with tempfile.TemporaryDirectory() as out:
-        started = time.perf_counter()
-        train.main(["--total-steps", str(steps), "--eval-interval", str(10 * steps), "--eval-episodes", "1",
-                    "--checkpoint-interval", str(10 * steps), "--out", out, "--no-progress", *extra])
-        return steps / (time.perf_counter() - started)
+        # The script's own rate covers its training loop (from the first env step to the last
+        # update), like SB3's ``learn``; setup, the final checkpoint and the plot are left out.
+        summary = train.main(["--total-steps", str(steps), "--eval-interval", str(10 * steps), "--eval-episodes",
+                              "1", "--checkpoint-interval", str(10 * steps), "--out", out, "--no-progress", *extra])
+        return summary["steps_per_second"]
 
 
 def sb3(steps: int, extra: list[str]) -> float:
@@ -51,6 +55,60 @@ def sb3(steps: int, extra: list[str]) -> float:
     started = time.perf_counter()
     model.learn(steps)
     return steps / (time.perf_counter() - started)
+
+
+def floor(steps: int, extra: list[str]) -> dict:
+    """ms per bare TD3 update (critic step every update, actor + target step every 2nd), fp32 and bf16."""
+    import copy
+
+    import torch
+    from torch import nn
+
+    batch, obs_dim, act_dim = 256, 9, 3  # PandaReach: observation 6 + goal 3, action 3
+
+    def mlp(i: int, o: int) -> nn.Module:
+        return nn.Sequential(nn.Linear(i, 400), nn.ReLU(), nn.Linear(400, 300), nn.ReLU(), nn.Linear(300, o))
+
+    def time_updates(bf16: bool) -> float:
+        actor, q1, q2 = mlp(obs_dim, act_dim), mlp(obs_dim + act_dim, 1), mlp(obs_dim + act_dim, 1)
+        targets = [copy.deepcopy(m) for m in (actor, q1, q2)]
+        opt_actor = torch.optim.Adam(actor.parameters(), 1e-3, fused=True)
+        opt_critic = torch.optim.Adam([*q1.parameters(), *q2.parameters()], 1e-3, fused=True)
+        obs, next_obs = torch.randn(batch, obs_dim), torch.randn(batch, obs_dim)
+        act, reward = torch.rand(batch, act_dim) * 2 - 1, -torch.rand(batch, 1)
+        autocast = lambda: torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16)  # noqa: E731
+
+        def update(i: int) -> None:
+            with torch.no_grad(), autocast():
+                noise = (0.2 * torch.randn(batch, act_dim)).clamp(-0.5, 0.5)
+                next_act = (torch.tanh(targets[0](next_obs)) + noise).clamp(-1, 1)
+                x = torch.cat([next_obs, next_act], -1)
+                y = reward + 0.975 * torch.min(targets[1](x), targets[2](x)).float()
+            with autocast():
+                x = torch.cat([obs, act], -1)
+                loss = (q1(x).float() - y).pow(2).mean() + (q2(x).float() - y).pow(2).mean()
+            opt_critic.zero_grad()
+            loss.backward()
+            opt_critic.step()
+            if i % 2 == 0:
+                with autocast():
+                    loss = -q1(torch.cat([obs, torch.tanh(actor(obs))], -1)).float().mean()
+                opt_actor.zero_grad()
+                loss.backward()
+                opt_actor.step()
+                with torch.no_grad():
+                    for net, target in zip((actor, q1, q2), targets):
+                        torch._foreach_lerp_(list(target.parameters()), list(net.parameters()), 0.005)
+
+        for i in range(20):
+            update(i)
+        started = time.perf_counter()
+        for i in range(steps):
+            update(i)
+        return (time.perf_counter() - started) / steps * 1e3
+
+    return {"fp32_ms_per_update": time_updates(False), "bf16_ms_per_update": time_updates(True),
+            "threads": torch.get_num_threads()}
 
 
 def collection(steps: int, extra: list[str], rounds: int = 3) -> dict:
@@ -128,22 +186,32 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--variant", action="append", default=None, metavar="NAME=ARGS",
+                   help="a configuration of ours: name, '=', train_rlingua.py arguments (repeatable; "
+                        "default: one variant 'ours' with the arguments after '--')")
+    p.add_argument("--floor", action="store_true", help="also time a bare PyTorch TD3 update (compute floor)")
     p.add_argument("--collector", action="store_true", help="also time collection alone")
     p.add_argument("--child", default=None, help=argparse.SUPPRESS)
     p.add_argument("extra", nargs=argparse.REMAINDER, help="after '--': more train_rlingua.py arguments for ours")
     args = p.parse_args(argv)
     extra = [a for a in args.extra if a != "--"]
     if args.child:
-        print(json.dumps({"ours": ours, "sb3": sb3, "collection": collection}[args.child](args.steps, extra)))
+        print(json.dumps({"ours": ours, "sb3": sb3, "collection": collection, "floor": floor}[args.child](
+            args.steps, extra)))
         return
-    results = {"ours": [], "sb3": []}
+    variants = dict(v.split("=", 1) for v in args.variant) if args.variant else {"ours": " ".join(extra)}
+    results = {name: [] for name in [*variants, "sb3"]}
     for _ in range(args.repeats):
-        for which in ("ours", "sb3"):
-            results[which].append(in_subprocess(which, args.steps, extra))
-            print(f"{which}: {results[which][-1]:.1f} steps/s", flush=True)
-    report = {k: statistics.median(v) for k, v in results.items()}
-    report["speedup"] = report["ours"] / report["sb3"]
+        for name in results:
+            which, run_args = ("sb3", []) if name == "sb3" else ("ours", variants[name].split())
+            results[name].append(in_subprocess(which, args.steps, run_args))
+            print(f"{name}: {results[name][-1]:.1f} steps/s", flush=True)
+    report = {f"{name}_steps_per_s": statistics.median(v) for name, v in results.items()}
+    for name in variants:
+        report[f"{name}_vs_sb3"] = report[f"{name}_steps_per_s"] / report["sb3_steps_per_s"]
     report["runs"] = results
+    if args.floor:
+        report["floor"] = in_subprocess("floor", 300, [])
     if args.collector:
         report["collection"] = in_subprocess("collection", args.steps, [])
     print(json.dumps(report, indent=2))

@@ -65,6 +65,8 @@ def parse_args(argv=None):
     p.add_argument("--her-ratio", type=float, default=0.8, help="fraction of relabelled goals (0 disables HER)")
     p.add_argument("--frames-per-batch", type=int, default=50, help="env steps between bursts of updates")
     p.add_argument("--utd", type=float, default=1.0, help="gradient updates per env step")
+    p.add_argument("--precision", choices=["fp32", "bf16"], default="fp32",
+                   help="bf16: hidden layers under bfloat16 autocast (faster on CPUs with AMX)")
     # bookkeeping
     p.add_argument("--eval-interval", type=int, default=1000)
     p.add_argument("--eval-episodes", type=int, default=50)
@@ -104,7 +106,7 @@ def main(argv=None) -> dict:
     selector = DecayingBernoulliSelector(p_llm, args.lambda_annl)
 
     # Networks: deterministic actor with Gaussian exploration noise, twin critics.
-    actor, critic = make_td3_actor_critic(env)
+    actor, critic = make_td3_actor_critic(env, precision=args.precision)
     policy = make_exploration_policy(actor, env.action_spec, sigma=args.exploration_noise)
 
     # Two buffers, R_LLM and R_RL. Goal envs relabel with HER from a goal store shared by both,
@@ -150,6 +152,7 @@ def main(argv=None) -> dict:
 
     eval_env = make_task_env(args.task, seed=args.seed + 10_000)
     frames, started = collector.frames, time.time()
+    start_frames = frames
     next_eval = (frames // args.eval_interval + 1) * args.eval_interval
     next_checkpoint = (frames // args.checkpoint_interval + 1) * args.checkpoint_interval
     bar = tqdm(total=args.total_steps, initial=frames, disable=args.no_progress, unit="step")
@@ -201,6 +204,7 @@ def main(argv=None) -> dict:
             next_checkpoint += args.checkpoint_interval
         if stop_at is not None and frames >= stop_at:
             break
+    loop_seconds = time.time() - started
     finished = frames >= args.total_steps
     if finished and (not progress["evals"] or progress["evals"][-1]["step"] != frames):
         evaluate(frames)
@@ -214,7 +218,7 @@ def main(argv=None) -> dict:
     write_eval_csv(out / "eval.csv", progress["evals"])
     plot_learning_curve(out / "eval.csv", out / "learning_curve.png", title=f"{args.task} ({method})")
     summary = {"final_success": progress["evals"][-1]["success"], "frames": frames, "finished": True,
-               "steps_per_second": frames / max(time.time() - started, 1e-9), "out": str(out),
+               "steps_per_second": (frames - start_frames) / max(loop_seconds, 1e-9), "out": str(out),
                "controller_failures": controller.failures, "routed_llm": collector.router.routed_llm,
                "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames}
     print(json.dumps(summary))

@@ -155,3 +155,23 @@ def test_q_filter_imitates_only_where_the_critic_prefers_the_controller(nets):
     err = (pred - td["controller", "action"]).pow(2).sum(-1)
     torch.testing.assert_close(loss.imitation_loss(td).detach(), (err * weight).mean())
     torch.testing.assert_close(plain.imitation_loss(td).detach(), err.mean())
+
+
+def test_fused_actor_loss_matches_torchrl_td3_actor_loss_plus_imitation(nets):
+    """The lean actor path (one actor call, first critic only) gives TorchRL's value and gradients."""
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=0.7, deactivate_vmap=True)
+    td = fake_batch()
+
+    def grads(total):
+        params = list(loss.actor_network_params.values(True, True))
+        return torch.autograd.grad(total, params)
+
+    fused, metadata = loss.actor_loss(td)
+    reference = TD3BCLoss.__mro__[1].actor_loss(loss, td.exclude("controller"))[0] + loss.imitation_loss(td)
+    torch.testing.assert_close(fused, reference)
+    for g_fused, g_ref in zip(grads(fused), grads(reference)):
+        torch.testing.assert_close(g_fused, g_ref)
+    assert metadata["loss_imitation"] > 0
+    # The critics get no gradient from the actor loss.
+    assert all(p.grad is None for p in loss.qvalue_network_params.values(True, True))

@@ -24,10 +24,11 @@ revising the controller; with ``M`` the task's manipulated object and ``G`` its 
 """
 from __future__ import annotations
 
-import traceback
 from typing import Callable, Optional
 
 import numpy as np
+
+from .episodes import ControllerReport, run_controller_episodes
 
 #: task -> (manipulated object, goal or holder object or None, True when M must end near G)
 RLBENCH_OBJECT_ROLES = {
@@ -52,97 +53,67 @@ TABLE_TOP_Z = 0.8
 
 
 def evaluate_rlbench_controller(task: str, controller: Callable, *, episodes: int = 100, seed: int = 0,
-                                max_steps: Optional[int] = None):
+                                max_steps: Optional[int] = None) -> ControllerReport:
     """Run ``controller`` alone for ``episodes`` seeded episodes of the RLBench-like ``task``.
 
-    Returns a :class:`torchrl_rlingua.controllers.rollout.ControllerReport` (``max_steps``: the
+    Returns a :class:`~torchrl_rlingua.controllers.episodes.ControllerReport` (``max_steps``: the
     episode horizon; ``None`` keeps the task's).
     """
     from ..envs.robosuite_tasks import RLBENCH_ACTION_LAYOUT, RLBENCH_OBSERVATION_LAYOUTS, make_gym_env
-    from .rollout import ControllerReport, _check_action, _ControllerCall
 
     layout = RLBENCH_OBSERVATION_LAYOUTS[task]
-    names = layout.names
-    call = _ControllerCall(controller, names)
-    objects = [n[: -len("_position")] for n in names if n.endswith("_position") and n != "gripper_position"]
-    main, goal, place = RLBENCH_OBJECT_ROLES.get(task, (objects[0] if objects else None, None, False))
     env = make_gym_env(task, **({} if max_steps is None else {"horizon": int(max_steps)}))
+    return run_controller_episodes(task, env, layout, RLBENCH_ACTION_LAYOUT, controller,
+                                   _RLBenchTracker(task, layout.names), _info_success,
+                                   episodes=episodes, seed=seed)
 
-    successes, lengths, seeds, notes = [], [], [], []
-    errors, error_episodes, first_error = 0, [], None
-    per_failure: list = []
-    try:
-        for i in range(episodes):
-            ep_seed = seed + i
-            seeds.append(ep_seed)
-            obs, _ = env.reset(seed=ep_seed)
-            inputs = layout.extract_numpy(obs)
-            start = inputs[f"{main}_position"].copy() if main else None
-            max_moved = max_rise = 0.0
-            min_grip = float(np.linalg.norm(inputs["gripper_position"] - start)) if main else 0.0
-            min_goal = (float(np.linalg.norm(start[:2] - inputs[f"{goal}_position"][:2]))
-                        if main and goal else 0.0)
-            success, steps, error = False, 0, call.problem
-            while error is None:
-                try:
-                    action = _check_action(call(inputs), RLBENCH_ACTION_LAYOUT.dim)
-                except Exception:  # the controller's own bug: record it, end the episode
-                    error = traceback.format_exc()
-                    break
-                obs, _, terminated, truncated, info = env.step(
-                    RLBENCH_ACTION_LAYOUT.to_normalized(action).astype(np.float32))
-                steps += 1
-                inputs = layout.extract_numpy(obs)
-                if main:
-                    p = inputs[f"{main}_position"]
-                    max_moved = max(max_moved, float(np.linalg.norm(p - start)))
-                    max_rise = max(max_rise, float(p[2] - start[2]))
-                    min_grip = min(min_grip, float(np.linalg.norm(inputs["gripper_position"] - p)))
-                    if goal:
-                        min_goal = min(min_goal, float(np.linalg.norm(p[:2] - inputs[f"{goal}_position"][:2])))
-                if bool(np.asarray(info.get("success", False)).reshape(-1)[0]):
-                    success = True
-                if terminated or truncated:
-                    break
-            if error is not None:
-                errors += 1
-                error_episodes.append(i)
-                first_error = first_error or error
-            successes.append(bool(success))
-            lengths.append(steps)
-            if not success:
-                diag = {}
-                g = inputs["gripper_position"]
-                for o in objects:
-                    diag[f"final_dist/gripper-{o}"] = float(np.linalg.norm(g - inputs[f"{o}_position"]))
-                if main:
-                    p = inputs[f"{main}_position"]
-                    diag[f"min_dist/gripper-{main}"] = min_grip
-                    diag[f"moved/{main}"] = float(np.linalg.norm(p - start))
-                    diag[f"max_rise/{main}"] = max_rise
-                    diag[f"frac_never_moved/{main}"] = float(max_moved < MOVED_TOL)
-                    diag[f"frac_off_table/{main}"] = float(p[2] < TABLE_TOP_Z - OFF_TABLE_DROP)
-                    if goal:
-                        diag[f"final_dist/{main}-{goal}"] = float(np.linalg.norm(p[:2] - inputs[f"{goal}_position"][:2]))
-                        if place:
-                            diag[f"min_dist/{main}-{goal}"] = min_goal
-                diag["frac_ended_closed"] = float(inputs["gripper_open"][0] < 0.5)
-                per_failure.append(diag)
-                finals = ", ".join(f"{k.split('/', 1)[1]}={v:.3f}" for k, v in diag.items()
-                                   if k.startswith("final_dist/"))
-                why = " (controller error)" if error is not None else ""
-                notes.append(f"seed {ep_seed}{why}: {finals}")
-    finally:
-        env.close()
 
-    diagnostics = {}
-    if per_failure:
-        for key in per_failure[0]:
-            diagnostics[key] = float(np.mean([d[key] for d in per_failure]))
-    n = max(len(successes), 1)
-    return ControllerReport(
-        task=task, episodes=len(successes), success_rate=float(sum(successes)) / n,
-        mean_episode_length=float(np.mean(lengths)) if lengths else 0.0, successes=successes,
-        episode_lengths=lengths, seeds=seeds, diagnostics=diagnostics, controller_errors=errors,
-        first_error=first_error, error_episodes=error_episodes, failure_notes=notes,
-    )
+def _info_success(info: dict) -> bool:
+    return bool(np.asarray(info.get("success", False)).reshape(-1)[0])
+
+
+class _RLBenchTracker:
+    """How the manipulated object ``M`` moved, and how close the gripper and ``M``'s goal came to it."""
+
+    def __init__(self, task: str, names: tuple):
+        self.objects = [n[: -len("_position")] for n in names if n.endswith("_position") and n != "gripper_position"]
+        self.main, self.goal, self.place = RLBENCH_OBJECT_ROLES.get(
+            task, (self.objects[0] if self.objects else None, None, False))
+
+    def start(self, inputs: dict) -> None:
+        main, goal = self.main, self.goal
+        self.start_position = inputs[f"{main}_position"].copy() if main else None
+        self.max_moved = self.max_rise = 0.0
+        self.min_grip = float(np.linalg.norm(inputs["gripper_position"] - self.start_position)) if main else 0.0
+        self.min_goal = (float(np.linalg.norm(self.start_position[:2] - inputs[f"{goal}_position"][:2]))
+                         if main and goal else 0.0)
+
+    def observe(self, inputs: dict) -> None:
+        if not self.main:
+            return
+        p = inputs[f"{self.main}_position"]
+        self.max_moved = max(self.max_moved, float(np.linalg.norm(p - self.start_position)))
+        self.max_rise = max(self.max_rise, float(p[2] - self.start_position[2]))
+        self.min_grip = min(self.min_grip, float(np.linalg.norm(inputs["gripper_position"] - p)))
+        if self.goal:
+            self.min_goal = min(self.min_goal, float(np.linalg.norm(p[:2] - inputs[f"{self.goal}_position"][:2])))
+
+    def diagnose(self, inputs: dict) -> dict:
+        main, goal = self.main, self.goal
+        diag = {}
+        g = inputs["gripper_position"]
+        for o in self.objects:
+            diag[f"final_dist/gripper-{o}"] = float(np.linalg.norm(g - inputs[f"{o}_position"]))
+        if main:
+            p = inputs[f"{main}_position"]
+            diag[f"min_dist/gripper-{main}"] = self.min_grip
+            diag[f"moved/{main}"] = float(np.linalg.norm(p - self.start_position))
+            diag[f"max_rise/{main}"] = self.max_rise
+            diag[f"frac_never_moved/{main}"] = float(self.max_moved < MOVED_TOL)
+            diag[f"frac_off_table/{main}"] = float(p[2] < TABLE_TOP_Z - OFF_TABLE_DROP)
+            if goal:
+                diag[f"final_dist/{main}-{goal}"] = float(np.linalg.norm(p[:2] - inputs[f"{goal}_position"][:2]))
+                if self.place:
+                    diag[f"min_dist/{main}-{goal}"] = self.min_goal
+        diag["frac_ended_closed"] = float(inputs["gripper_open"][0] < 0.5)
+        return diag

@@ -27,16 +27,16 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import inspect
 import os
 import sys
-import traceback
-from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import numpy as np
 
 from ..envs.panda_layouts import PANDA_ACTION_LAYOUTS, PANDA_OBSERVATION_LAYOUTS, canonical_task
+from .episodes import ControllerReport, run_controller_episodes
+
+__all__ = ["ControllerReport", "evaluate_controller", "is_rlbench_task"]
 
 #: An object whose centre falls below this height (m; the table top is z = 0) is off the table.
 OFF_TABLE_Z = -0.05
@@ -45,109 +45,6 @@ OFF_TABLE_Z = -0.05
 MOVED_TOL = 0.01
 #: An object whose centre rose this much (m) above the lowest height it had had counts as lifted.
 LIFTED_TOL = 0.02
-
-
-@dataclass
-class ControllerReport:
-    """What :func:`evaluate_controller` measured.
-
-    Attributes:
-        task: canonical task name, e.g. ``"PandaPush"``.
-        episodes: number of episodes run; ``seeds[i]`` reset episode ``i``.
-        success_rate: fraction of episodes where ``info["is_success"]`` was true at some step.
-        mean_episode_length: mean number of env steps per episode (episodes end on success).
-        successes: per-episode success flags.
-        episode_lengths: per-episode step counts.
-        seeds: per-episode reset seeds.
-        diagnostics: means over the *failed* episodes (empty when none failed):
-            ``final_dist/A-B`` (distance between named positions A and B at the last step),
-            ``min_dist/OBJ-TARGET`` (closest the object came to its target during the episode),
-            ``frac_never_moved/OBJ``, ``frac_lifted/OBJ`` (gripper tasks) and
-            ``frac_off_table/OBJ`` (fractions of failed episodes).
-        controller_errors: episodes cut short because the controller raised or returned a bad
-            action (wrong shape, non-finite values).
-        first_error: text (traceback or message) of the first such error, else ``None``.
-        error_episodes: indices of those episodes.
-        failure_notes: one line per failed episode (seed and final distances), for replaying.
-    """
-
-    task: str
-    episodes: int
-    success_rate: float
-    mean_episode_length: float
-    successes: list = field(default_factory=list)
-    episode_lengths: list = field(default_factory=list)
-    seeds: list = field(default_factory=list)
-    diagnostics: dict = field(default_factory=dict)
-    controller_errors: int = 0
-    first_error: Optional[str] = None
-    error_episodes: list = field(default_factory=list)
-    failure_notes: list = field(default_factory=list)
-
-    @property
-    def failed_seeds(self) -> list:
-        return [s for s, ok in zip(self.seeds, self.successes) if not ok]
-
-    def summary(self, max_failures: int = 5) -> str:
-        """A short human-readable account (a few lines)."""
-        lines = [
-            f"{self.task}: success {self.success_rate:.2f} over {self.episodes} episodes "
-            f"(seeds {self.seeds[0] if self.seeds else '-'}..{self.seeds[-1] if self.seeds else '-'}), "
-            f"mean episode length {self.mean_episode_length:.1f}"
-        ]
-        if self.diagnostics:
-            diag = ", ".join(f"{k}={v:.3f}" for k, v in self.diagnostics.items())
-            lines.append(f"failed episodes: {diag}")
-        if self.failure_notes:
-            shown = "; ".join(self.failure_notes[:max_failures])
-            more = len(self.failure_notes) - max_failures
-            lines.append(f"failures: {shown}" + (f"; ... {more} more" if more > 0 else ""))
-        if self.controller_errors:
-            first = (self.first_error or "").strip().splitlines()
-            lines.append(
-                f"controller errors in {self.controller_errors} episode(s); first: "
-                + (first[-1] if first else "?")
-            )
-        return "\n".join(lines)
-
-
-class _ControllerCall:
-    """Works out, once, which named inputs a controller takes and how to pass them."""
-
-    def __init__(self, controller: Callable, names: tuple):
-        self.controller = controller
-        self.names = names
-        self.positional: list = []
-        self.keyword: list = []
-        self.take_all = False
-        self.problem: Optional[str] = None
-        try:
-            params = inspect.signature(controller).parameters.values()
-        except (TypeError, ValueError) as err:  # builtins without a signature
-            self.problem = f"cannot inspect the controller's signature: {err}"
-            return
-        unknown = []
-        for p in params:
-            if p.kind is p.VAR_KEYWORD:
-                self.take_all = True
-            elif p.kind is p.VAR_POSITIONAL:
-                continue
-            elif p.name in names:
-                (self.positional if p.kind is p.POSITIONAL_ONLY else self.keyword).append(p.name)
-            elif p.default is p.empty:
-                unknown.append(p.name)
-        if unknown:
-            self.problem = (
-                f"controller asks for unknown input(s) {unknown}; this task provides {list(names)}"
-            )
-
-    def __call__(self, inputs: dict):
-        args = [inputs[n].copy() for n in self.positional]
-        if self.take_all:
-            kwargs = {n: v.copy() for n, v in inputs.items() if n not in self.positional}
-        else:
-            kwargs = {n: inputs[n].copy() for n in self.keyword}
-        return self.controller(*args, **kwargs)
 
 
 def _position_pairs(names: tuple) -> tuple[list, list]:
@@ -191,18 +88,6 @@ def _quiet_stdout_fd():
         os.close(devnull)
 
 
-def _check_action(action, dim: int) -> np.ndarray:
-    try:
-        action = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"controller returned {type(action).__name__}, not a numeric array: {err}") from err
-    if action.shape != (dim,):
-        raise ValueError(f"controller returned an action of shape {action.shape}; expected ({dim},)")
-    if not np.all(np.isfinite(action)):
-        raise ValueError(f"controller returned non-finite values: {action.tolist()}")
-    return action
-
-
 def is_rlbench_task(task: str) -> bool:
     """True for the RLBench-like robosuite task names (``"push_button"``, ...)."""
     from .rlbench import _TASKS
@@ -241,99 +126,49 @@ def evaluate_controller(
     import panda_gym  # noqa: F401  (registers the Panda*-v3 envs)
 
     task = canonical_task(task)
-    obs_layout = PANDA_OBSERVATION_LAYOUTS[task]
-    act_layout = PANDA_ACTION_LAYOUTS[task]
-    names = obs_layout.names
-    call = _ControllerCall(controller, names)
-    pairs, object_target = _position_pairs(names)
-    objects = [o for o, _ in object_target]
-    has_fingers = "gripper_finger_distance" in names
-
+    layout = PANDA_OBSERVATION_LAYOUTS[task]
     make_kwargs = {} if max_steps is None else {"max_episode_steps": int(max_steps)}
     with _quiet_stdout_fd():
         env = gym.make(f"{task}-v3", **make_kwargs)
+    return run_controller_episodes(task, env, layout, PANDA_ACTION_LAYOUTS[task], controller,
+                                   _PandaTracker(layout.names), lambda info: bool(info.get("is_success", False)),
+                                   episodes=episodes, seed=seed)
 
-    successes, lengths, seeds, notes = [], [], [], []
-    errors, error_episodes, first_error = 0, [], None
-    per_failure: list = []  # diagnostics dict of each failed episode
-    try:
-        for i in range(episodes):
-            ep_seed = seed + i
-            seeds.append(ep_seed)
-            obs, _ = env.reset(seed=ep_seed)
-            inputs = obs_layout.extract_numpy(obs)
-            start = {o: inputs[o].copy() for o in objects}
-            min_dist = {(o, t): float(np.linalg.norm(inputs[o] - inputs[t])) for o, t in object_target}
-            max_lift = {o: 0.0 for o in objects}
-            lowest = {o: float(inputs[o][2]) for o in objects}
-            success, steps, error = False, 0, None
-            if call.problem is not None:
-                error = call.problem
-            while error is None:
-                try:
-                    action = _check_action(call(inputs), act_layout.dim)
-                except Exception:  # the controller's own bug: record it, end the episode
-                    error = traceback.format_exc()
-                    break
-                normalized = act_layout.to_normalized(action).astype(np.float32)
-                obs, _, terminated, truncated, info = env.step(normalized)
-                steps += 1
-                inputs = obs_layout.extract_numpy(obs)
-                for o, t in object_target:
-                    min_dist[(o, t)] = min(min_dist[(o, t)], float(np.linalg.norm(inputs[o] - inputs[t])))
-                for o in objects:
-                    lowest[o] = min(lowest[o], float(inputs[o][2]))
-                    max_lift[o] = max(max_lift[o], float(inputs[o][2]) - lowest[o])
-                if info.get("is_success", False):
-                    success = True
-                if terminated or truncated:
-                    break
-            if error is not None:
-                errors += 1
-                error_episodes.append(i)
-                first_error = first_error or error
-            successes.append(bool(success))
-            lengths.append(steps)
-            if not success:
-                diag = {}
-                for a, b in pairs:
-                    diag[f"final_dist/{_short(a)}-{_short(b)}"] = float(np.linalg.norm(inputs[a] - inputs[b]))
-                for (o, t), d in min_dist.items():
-                    diag[f"min_dist/{_short(o)}-{_short(t)}"] = d
-                for o in objects:
-                    moved = float(np.linalg.norm(inputs[o][:2] - start[o][:2]))
-                    diag[f"frac_never_moved/{_short(o)}"] = float(moved < MOVED_TOL)
-                    if has_fingers:
-                        diag[f"frac_lifted/{_short(o)}"] = float(max_lift[o] > LIFTED_TOL)
-                    diag[f"frac_off_table/{_short(o)}"] = float(inputs[o][2] < OFF_TABLE_Z)
-                per_failure.append(diag)
-                finals = ", ".join(
-                    f"{k.split('/', 1)[1]}={v:.3f}" for k, v in diag.items() if k.startswith("final_dist/")
-                )
-                why = " (controller error)" if error is not None else ""
-                notes.append(f"seed {ep_seed}{why}: {finals}")
-    finally:
-        env.close()
 
-    diagnostics = {}
-    if per_failure:
-        for key in per_failure[0]:
-            diagnostics[key] = float(np.mean([d[key] for d in per_failure]))
-    n = max(len(successes), 1)
-    return ControllerReport(
-        task=task,
-        episodes=len(successes),
-        success_rate=float(sum(successes)) / n,
-        mean_episode_length=float(np.mean(lengths)) if lengths else 0.0,
-        successes=successes,
-        episode_lengths=lengths,
-        seeds=seeds,
-        diagnostics=diagnostics,
-        controller_errors=errors,
-        first_error=first_error,
-        error_episodes=error_episodes,
-        failure_notes=notes,
-    )
+class _PandaTracker:
+    """Distances to targets, and whether each object moved, was lifted or fell off the table."""
+
+    def __init__(self, names: tuple):
+        self.pairs, self.object_target = _position_pairs(names)
+        self.objects = [o for o, _ in self.object_target]
+        self.has_fingers = "gripper_finger_distance" in names
+
+    def start(self, inputs: dict) -> None:
+        self.start_positions = {o: inputs[o].copy() for o in self.objects}
+        self.min_dist = {(o, t): float(np.linalg.norm(inputs[o] - inputs[t])) for o, t in self.object_target}
+        self.max_lift = {o: 0.0 for o in self.objects}
+        self.lowest = {o: float(inputs[o][2]) for o in self.objects}
+
+    def observe(self, inputs: dict) -> None:
+        for o, t in self.object_target:
+            self.min_dist[(o, t)] = min(self.min_dist[(o, t)], float(np.linalg.norm(inputs[o] - inputs[t])))
+        for o in self.objects:
+            self.lowest[o] = min(self.lowest[o], float(inputs[o][2]))
+            self.max_lift[o] = max(self.max_lift[o], float(inputs[o][2]) - self.lowest[o])
+
+    def diagnose(self, inputs: dict) -> dict:
+        diag = {}
+        for a, b in self.pairs:
+            diag[f"final_dist/{_short(a)}-{_short(b)}"] = float(np.linalg.norm(inputs[a] - inputs[b]))
+        for (o, t), d in self.min_dist.items():
+            diag[f"min_dist/{_short(o)}-{_short(t)}"] = d
+        for o in self.objects:
+            moved = float(np.linalg.norm(inputs[o][:2] - self.start_positions[o][:2]))
+            diag[f"frac_never_moved/{_short(o)}"] = float(moved < MOVED_TOL)
+            if self.has_fingers:
+                diag[f"frac_lifted/{_short(o)}"] = float(self.max_lift[o] > LIFTED_TOL)
+            diag[f"frac_off_table/{_short(o)}"] = float(inputs[o][2] < OFF_TABLE_Z)
+        return diag
 
 
 def main(argv=None) -> None:

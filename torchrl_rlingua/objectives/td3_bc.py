@@ -105,12 +105,37 @@ class TD3BCLoss(TD3Loss):
         return (q1[0] > q1[1]).float()
 
     def actor_loss(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, dict]:
-        """TD3's actor term on the RL batch plus the imitation term; ``loss_imitation`` in the metadata."""
-        rl_batch, _ = self._split(tensordict)
-        loss, metadata = super().actor_loss(rl_batch)
-        imitation = self.imitation_loss(tensordict)
+        """TD3's actor term on the RL batch plus the imitation term; ``loss_imitation`` in the metadata.
+
+        Same value and gradients as ``TD3Loss.actor_loss(rl_batch) + imitation_loss(td)``, computed
+        leaner: one actor call on both batches concatenated (``[B + N]``), and only the first critic
+        (``TD3Loss`` also runs the second one and discards it).
+        """
+        rl_batch, ctrl_batch = self._split(tensordict)
+        if ctrl_batch is None or self.lambda_im == 0 or self.q_filter:
+            loss, metadata = super().actor_loss(rl_batch)
+            imitation = self.imitation_loss(tensordict)
+        else:
+            loss, metadata, imitation = self._fused_actor_loss(rl_batch, ctrl_batch)
         metadata["loss_imitation"] = imitation.detach()
         return loss + imitation, metadata
+
+    def _fused_actor_loss(self, rl_batch: TensorDictBase, ctrl_batch: TensorDictBase):
+        obs_keys = self.actor_network.in_keys
+        n_rl = rl_batch.shape[0]
+        obs = torch.cat([rl_batch.select(*obs_keys, strict=False), ctrl_batch.select(*obs_keys, strict=False)], 0)
+        with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
+            actions = self.actor_network(obs).get(self.tensor_keys.action)
+        policy_td = rl_batch.select(*self.qvalue_network.in_keys, strict=False).clone(False)
+        policy_td.set(self.tensor_keys.action, actions[:n_rl])
+        with self._cached_detach_qvalue_network_params[0].to_module(self.qvalue_network,
+                                                                     preserve_module_state=False):
+            q1 = self.qvalue_network(policy_td).get(self.tensor_keys.state_action_value).squeeze(-1)
+        weights = self._maybe_get_priority_weight(rl_batch)
+        loss = self._reduce_loss(-q1, tensordict=rl_batch, weights=weights)
+        target = ctrl_batch.get(self.tensor_keys.controller_action)
+        imitation = self.lambda_im * (actions[n_rl:] - target).pow(2).sum(-1).mean()
+        return loss, {"state_action_value_actor": q1.detach().unsqueeze(0)}, imitation
 
     def value_loss(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, dict]:
         """TD3's critic loss on the RL batch (plus the controller batch when configured)."""
