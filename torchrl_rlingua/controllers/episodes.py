@@ -19,21 +19,22 @@ import numpy as np
 
 @dataclass
 class ControllerReport:
-    """What :func:`evaluate_controller` measured.
+    """What :func:`~torchrl_rlingua.controllers.rollout.evaluate_controller` measured.
 
     Attributes:
-        task: canonical task name, e.g. ``"PandaPush"``.
+        task: canonical task name, e.g. ``"PandaPush"`` or ``"push_button"``.
         episodes: number of episodes run; ``seeds[i]`` reset episode ``i``.
-        success_rate: fraction of episodes where ``info["is_success"]`` was true at some step.
+        success_rate: fraction of episodes where the env's success flag was true at some step.
         mean_episode_length: mean number of env steps per episode (episodes end on success).
         successes: per-episode success flags.
         episode_lengths: per-episode step counts.
         seeds: per-episode reset seeds.
-        diagnostics: means over the *failed* episodes (empty when none failed):
-            ``final_dist/A-B`` (distance between named positions A and B at the last step),
-            ``min_dist/OBJ-TARGET`` (closest the object came to its target during the episode),
-            ``frac_never_moved/OBJ``, ``frac_lifted/OBJ`` (gripper tasks) and
-            ``frac_off_table/OBJ`` (fractions of failed episodes).
+        diagnostics: means over the *failed* episodes (empty when none failed) of the family
+            tracker's entries, e.g. ``final_dist/A-B`` (distance between named positions A and B
+            at the last step), ``min_dist/OBJ-TARGET`` (closest approach during the episode),
+            ``frac_never_moved/OBJ`` (fraction of failed episodes); the panda-gym and RLBench-like
+            lists are in :mod:`~torchrl_rlingua.controllers.rollout` and
+            :mod:`~torchrl_rlingua.controllers.rlbench_rollout`.
         controller_errors: episodes cut short because the controller raised or returned a bad
             action (wrong shape, non-finite values).
         first_error: text (traceback or message) of the first such error, else ``None``.
