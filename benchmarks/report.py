@@ -17,7 +17,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller; +HER on goal tasks)", "controller": "controller alone",
-          "rlingua+critic_ctrl": "RLingua, critic also on R_LLM (ablation)"}
+          "rlingua+critic_ctrl": "RLingua, critic also on R_LLM (ablation)",
+          "rlingua-qfilter": "RLingua + Q-filter on the imitation term (ablation)",
+          "rlingua-bf16": "RLingua, --precision bf16", "rlingua-utd0.5": "RLingua, --utd 0.5",
+          "rlingua-bf16-utd0.5": "RLingua, --precision bf16 --utd 0.5", "rlingua-batch128": "RLingua, --batch-size 128"}
 
 
 def read_curve(run: Path) -> tuple[list[int], list[float]]:
@@ -85,7 +88,7 @@ def plot_task(task: str, runs: dict, out: Path) -> None:
         ax.plot(steps, raw, color=line.get_color(), linewidth=0.8, alpha=0.5, linestyle=":")
     ax.set(title=task, xlabel="env steps", ylabel="eval success rate", ylim=(-0.02, 1.02))
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)

@@ -1,9 +1,11 @@
-"""RLingua on panda-gym: TD3 + HER that starts from an LLM-written controller (Chen et al. 2024).
+"""RLingua: TD3 (+ HER on goal tasks) that starts from an LLM-written controller (Chen et al. 2024).
 
     python examples/train_rlingua.py                         # PandaReach, a few minutes on 2 CPU cores
     python examples/train_rlingua.py --task PandaPush --total-steps 40000
+    python examples/train_rlingua.py --task open_drawer --total-steps 25000  # an RLBench-like robosuite task
     python examples/train_rlingua.py --no-controller         # plain TD3+HER, same code path
     python examples/train_rlingua.py --controller my_ctrl.py # a controller from `rlingua synthesize`
+    python examples/train_rlingua.py --precision bf16        # bf16 hidden layers: ~10% faster loop on AMX CPUs
 
 Read top to bottom: env → controller → networks → buffers (+HER) → mixed collector → loss → loop.
 Outputs go to ``--out`` (default ``runs/<task>-<method>-s<seed>``): ``scalars/*.csv`` (TorchRL's
