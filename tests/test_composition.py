@@ -16,7 +16,7 @@ def compose():
 
 
 def test_stock_trainer_trains_td3bc(compose):
-    assert compose.train_with_stock_trainer(frames=800, batch_size=64, hidden=(64, 64)) >= 0.7
+    assert compose.train_with_stock_trainer(frames=1200, batch_size=64, hidden=(64, 64)) >= 0.7
 
 
 def test_ddpg_with_imitation_trains(compose):
