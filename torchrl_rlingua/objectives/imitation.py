@@ -19,9 +19,13 @@ def imitation_mse(actor: TensorDictModule, params: TensorDictBase, batch: Tensor
     π(s) is the mean action (loss methods ending in ``loss`` are wrapped that way by TorchRL).
     ``weight`` (``[N]``, optional) scales each sample's error before the mean.
     """
-    target = batch.get(action_key)
     with params.to_module(actor, preserve_module_state=False):
         pred = actor(batch.select(*actor.in_keys, strict=False)).get(action_key)
+    return action_mse(pred, batch.get(action_key), weight)
+
+
+def action_mse(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor | None = None) -> torch.Tensor:
+    """``mean ‖pred − target‖²`` over ``[N, A]`` actions (summed over A), each row scaled by ``weight [N]``."""
     error = (pred - target).pow(2).sum(-1)
     return (error if weight is None else error * weight).mean()
 

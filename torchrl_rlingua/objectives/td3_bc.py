@@ -8,7 +8,7 @@ from tensordict import TensorDict, TensorDictBase, lazy_stack
 from tensordict.utils import NestedKey
 from torchrl.objectives import TD3Loss
 
-from .imitation import imitation_mse
+from .imitation import action_mse, imitation_mse
 
 
 class TD3BCLoss(TD3Loss):
@@ -133,8 +133,7 @@ class TD3BCLoss(TD3Loss):
             q1 = self.qvalue_network(policy_td).get(self.tensor_keys.state_action_value).squeeze(-1)
         weights = self._maybe_get_priority_weight(rl_batch)
         loss = self._reduce_loss(-q1, tensordict=rl_batch, weights=weights)
-        target = ctrl_batch.get(self.tensor_keys.controller_action)
-        imitation = self.lambda_im * (actions[n_rl:] - target).pow(2).sum(-1).mean()
+        imitation = self.lambda_im * action_mse(actions[n_rl:], ctrl_batch.get(self.tensor_keys.controller_action))
         return loss, {"state_action_value_actor": q1.detach().unsqueeze(0)}, imitation
 
     def value_loss(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, dict]:
