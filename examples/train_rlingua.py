@@ -50,6 +50,8 @@ def parse_args(argv=None):
     p.add_argument("--p-llm", type=float, default=0.25, help="initial probability of acting with the controller")
     p.add_argument("--lambda-annl", type=float, default=None,
                    help="per-step decay of that probability (default: 0.99995 panda-gym, 0.999999 RLBench-like)")
+    p.add_argument("--p-min", type=float, default=0.0,
+                   help="floor on that probability (not in the paper: keeps controller data flowing)")
     p.add_argument("--lambda-im", type=float, default=1.0, help="weight of the imitation term")
     p.add_argument("--controller", default=None, help="controller .py file (default: the task's shipped one)")
     p.add_argument("--no-controller", action="store_true", help="plain TD3(+HER): p_llm = 0, lambda_im = 0")
@@ -104,8 +106,8 @@ def main(argv=None) -> dict:
     env = make_task_env(args.task, seed=args.seed)
     controller = ControllerModule(load_task_controller(args.task, args.controller),
                                   env.observation_layout, env.action_layout)
-    p_llm, lambda_im = (0.0, 0.0) if args.no_controller else (args.p_llm, args.lambda_im)
-    selector = DecayingBernoulliSelector(p_llm, args.lambda_annl)
+    p_llm, p_min, lambda_im = (0.0, 0.0, 0.0) if args.no_controller else (args.p_llm, args.p_min, args.lambda_im)
+    selector = DecayingBernoulliSelector(p_llm, args.lambda_annl, p_min=p_min)
 
     # Networks: deterministic actor with Gaussian exploration noise, twin critics.
     actor, critic = make_td3_actor_critic(env, precision=args.precision)

@@ -67,3 +67,14 @@ def test_plain_td3_checkpoints_without_controller_data(tmp_path):
     assert not train.main(args + ["--stop-after", "100"])["finished"]
     summary = train.main(args + ["--resume"])
     assert summary["finished"] and summary["routed_llm"] == 0 and summary["routed_rl"] + summary["pending"] == 200
+
+
+def test_p_min_keeps_the_controller_acting_after_the_decay(tmp_path):
+    summary = load_script().main(["--total-steps", "300", "--eval-interval", "300", "--eval-episodes", "1",
+                                  "--learning-starts", "50", "--batch-size", "16", "--out", str(tmp_path),
+                                  "--no-progress", "--lambda-annl", "0.9", "--p-min", "0.2"])
+    progress = json.loads((tmp_path / "progress.json").read_text())
+    assert progress["evals"][-1]["p"] == pytest.approx(0.2)
+    # Without the floor p < 1e-13 after 300 steps: almost no controller steps after the first ~30.
+    routed = summary["routed_llm"] / (summary["routed_llm"] + summary["routed_rl"])
+    assert 0.12 < routed < 0.35
