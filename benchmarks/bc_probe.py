@@ -1,0 +1,71 @@
+"""Diagnostic: how good is pure behaviour cloning of a run's controller transitions (R_LLM)?
+
+    python benchmarks/bc_probe.py --run benchmarks/results_push_ablation/PandaPush/rlingua-im5-s0
+
+Loads ``<run>/checkpoint``'s R_LLM buffer, trains a fresh actor of the same shape on
+``mean ‖π(s) − a_ctrl‖²`` alone (no critic), and prints the fit (MSE over the whole buffer) and
+the eval success every ``--eval-every`` updates. It tells whether the imitation term by itself
+could carry the policy to the controller's success on that data: R_LLM holds the controller's
+actions on the states of *mixed* episodes (the controller acts on a fraction p of the steps), not
+whole demonstrations.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import torch
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+from torchrl_rlingua.envs import make_task_env
+from torchrl_rlingua.evaluation import evaluate_policy
+from torchrl_rlingua.models import make_td3_actor_critic
+from torchrl_rlingua.objectives.imitation import action_mse
+
+
+def load_llm_buffer(run: Path) -> TensorDictReplayBuffer:
+    folder = next((run / "checkpoint" / "components").glob("*-llm_buffer"), None)
+    if folder is None:
+        raise FileNotFoundError(f"no llm_buffer in {run / 'checkpoint'}: was the run trained with a controller?")
+    config = json.loads((run / "config.json").read_text())
+    rb = TensorDictReplayBuffer(storage=LazyTensorStorage(min(config["buffer_size"], config["total_steps"])))
+    rb.loads(folder)
+    return rb
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--run", required=True, help="a train_rlingua.py output folder with a checkpoint")
+    p.add_argument("--updates", type=int, default=4000)
+    p.add_argument("--eval-every", type=int, default=1000)
+    p.add_argument("--eval-episodes", type=int, default=50)
+    p.add_argument("--batch-size", type=int, default=256)
+    p.add_argument("--threads", type=int, default=1)
+    args = p.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+
+    run = Path(args.run)
+    task = json.loads((run / "config.json").read_text())["task"]
+    data = load_llm_buffer(run)[:]
+    env = make_task_env(task, seed=10_000)
+    actor, _ = make_td3_actor_critic(env)
+    optim = torch.optim.Adam(actor.parameters(), lr=1e-3)
+    obs = data.select(*actor.in_keys)
+    print(f"{task}: {len(data)} controller transitions in {run}")
+    for update in range(args.updates + 1):
+        if update % args.eval_every == 0:
+            with torch.no_grad():
+                mse = action_mse(actor(obs.clone())["action"], data["action"]).item()
+            success = evaluate_policy(env, actor, args.eval_episodes).success_rate
+            print(f"updates {update:6d}  fit mse {mse:.4f}  eval success {success:.2f}", flush=True)
+        idx = torch.randint(len(data), (args.batch_size,))
+        loss = action_mse(actor(obs[idx].clone())["action"], data["action"][idx])
+        optim.zero_grad()
+        loss.backward()
+        optim.step()
+
+
+if __name__ == "__main__":
+    main()
