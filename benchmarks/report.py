@@ -46,12 +46,16 @@ def steps_to(steps: list[int], success: list[float], threshold: float) -> int | 
     return next((s for s, v in zip(steps, success) if v >= threshold), None)
 
 
-def collect(task_dir: Path) -> dict[str, dict[int, tuple[list[int], list[float]]]]:
+def finished_runs(results: Path, task: str | None = None) -> list[Path]:
+    return [r for r in sorted(results.glob(f"{task or '*'}/*")) if (r / "summary.json").exists()]
+
+
+def collect(task_runs: list[Path]) -> dict[str, dict[int, tuple[list[int], list[float]]]]:
     runs: dict[str, dict] = {}
-    for run in sorted(task_dir.iterdir()):
-        if not (run / "summary.json").exists():
-            continue
+    for run in task_runs:
         method, seed = run.name.rsplit("-s", 1)
+        if int(seed) in runs.get(method, {}):
+            raise ValueError(f"{run}: {method} seed {seed} is in more than one results folder")
         runs.setdefault(method, {})[int(seed)] = read_curve(run)
     return runs
 
@@ -132,19 +136,24 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--results", default=str(ROOT / "benchmarks" / "results"))
+    p.add_argument("--also", nargs="*", default=[],
+                   help="more results folders whose runs join the same tasks' figures and rows (e.g. ablations "
+                        "beside a baseline sweep); outputs still go to --results")
     args = p.parse_args(argv)
     results = Path(args.results)
+    folders = [results, *map(Path, args.also)]
     lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) | best eval (median) "
              "| steps-to-0.8 ratio vs TD3 | seeds |",
              "|---|---|---|---|---|---|---|---|"]
-    for task_dir in sorted(d for d in results.iterdir() if d.is_dir()):
-        runs = collect(task_dir)
+    tasks = sorted({d.name for folder in folders for d in folder.iterdir() if d.is_dir()})
+    for task in tasks:
+        runs = collect([r for folder in folders for r in finished_runs(folder, task)])
         if not runs:
             continue
-        plot_task(task_dir.name, runs, results / f"{task_dir.name}.png")
-        lines += table_rows(task_dir.name, runs, results)
+        plot_task(task, runs, results / f"{task}.png")
+        lines += table_rows(task, runs, results)
     commands = sorted({(r / "command.txt").read_text().strip().replace(f"{ROOT}/", "")
-                       for r in results.glob("*/*") if (r / "summary.json").exists() and (r / "command.txt").exists()})
+                       for folder in folders for r in finished_runs(folder) if (r / "command.txt").exists()})
     text = "\n".join(lines) + "\n\nCommands, one per run (the controller alone: `python benchmarks/sweep.py --methods " + \
         "controller`):\n\n" + "\n".join(f"    python {c}" for c in commands) + "\n"
     (results / "results.md").write_text(text)

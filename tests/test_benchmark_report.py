@@ -1,0 +1,49 @@
+"""benchmarks/report.py: table rows from per-run eval.csv folders (synthetic curves)."""
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_report():
+    spec = importlib.util.spec_from_file_location("report", ROOT / "benchmarks" / "report.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def write_run(folder: Path, successes: list[float], step: int = 100) -> None:
+    folder.mkdir(parents=True)
+    rows = ["step,success,return,wall_time,p"] + [f"{(i + 1) * step},{s},-1.0,0.0,0.1" for i, s in enumerate(successes)]
+    (folder / "eval.csv").write_text("\n".join(rows) + "\n")
+    (folder / "summary.json").write_text(json.dumps({"final_success": successes[-1]}))
+    (folder / "command.txt").write_text(f"examples/train_rlingua.py --out {folder}\n")
+
+
+def test_rows_merge_folders_and_give_steps_to_threshold_and_ratio(tmp_path):
+    base, ablation = tmp_path / "base", tmp_path / "ablation"
+    write_run(base / "T" / "td3-s0", [0.1, 0.5, 0.8, 0.9])      # 0.8 at 300
+    write_run(base / "T" / "td3-s1", [0.1, 0.2, 0.3, 0.85])     # 0.8 at 400
+    write_run(base / "T" / "rlingua-s0", [0.9, 0.9, 0.9, 0.9])  # 0.8 at 100
+    write_run(base / "T" / "rlingua-s1", [0.5, 0.95, 1.0, 1.0])  # 0.8 at 200
+    write_run(ablation / "T" / "rlingua-x-s0", [0.0, 0.0, 0.0, 0.2])
+    (base / "T" / "rlingua-s2").mkdir()  # unfinished run: no summary.json, left out
+    report = load_report()
+    report.main(["--results", str(ablation), "--also", str(base)])
+    table = (ablation / "results.md").read_text()
+    rows = {line.split(" | ")[1]: line.split(" | ") for line in table.splitlines() if line.startswith("| T |")}
+    rlingua, td3, ablated = rows[report.LABELS["rlingua"]], rows[report.LABELS["td3"]], rows["rlingua-x"]
+    assert rlingua[2] == "150 [100, 200]" and td3[2] == "350 [300, 400]"
+    assert rlingua[6] == f"{150 / 350:.2f}" and rlingua[7] == "2 |"
+    assert ablated[2] == ">400" and ablated[4] == "0.20"
+    assert (ablation / "T.png").exists() and not (base / "T.png").exists()
+
+
+def test_a_seed_in_two_folders_is_refused(tmp_path):
+    write_run(tmp_path / "a" / "T" / "td3-s0", [0.1])
+    write_run(tmp_path / "b" / "T" / "td3-s0", [0.2])
+    with pytest.raises(ValueError, match="td3 seed 0"):
+        load_report().main(["--results", str(tmp_path / "a"), "--also", str(tmp_path / "b")])
