@@ -1,10 +1,23 @@
+import importlib.util
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
 os.environ.setdefault("PYBULLET_EGL", "0")
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_repo_script(relative_path: str):
+    """Import a script of the repository (``examples/...``, ``benchmarks/...``) as a module."""
+    path = ROOT / relative_path
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def reach_controller(gripper_position, target_position):

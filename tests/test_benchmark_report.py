@@ -1,18 +1,13 @@
 """benchmarks/report.py: table rows from per-run eval.csv folders (synthetic curves)."""
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from conftest import load_repo_script
 
 
 def load_report():
-    spec = importlib.util.spec_from_file_location("report", ROOT / "benchmarks" / "report.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_repo_script("benchmarks/report.py")
 
 
 def write_run(folder: Path, successes: list[float], step: int = 100) -> None:

@@ -1,18 +1,11 @@
 """The collector and losses composed with stock TorchRL: a Trainer, and DDPGLoss + ImitationLoss."""
-import importlib.util
-from pathlib import Path
-
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from conftest import load_repo_script
 
 
 @pytest.fixture(scope="module")
 def compose():
-    spec = importlib.util.spec_from_file_location("compose_with_torchrl", ROOT / "examples" / "compose_with_torchrl.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_repo_script("examples/compose_with_torchrl.py")
 
 
 def test_stock_trainer_trains_td3bc(compose):

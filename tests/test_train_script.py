@@ -1,20 +1,15 @@
 """End-to-end runs of examples/train_rlingua.py (small budgets)."""
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 import torch
+from conftest import load_repo_script
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def load_script():
-    spec = importlib.util.spec_from_file_location("train_rlingua", ROOT / "examples" / "train_rlingua.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_repo_script("examples/train_rlingua.py")
 
 
 def load_buffer(run: Path, name: str, capacity: int = 400):
