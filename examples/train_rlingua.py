@@ -57,6 +57,9 @@ def parse_args(argv=None):
     p.add_argument("--no-controller", action="store_true", help="plain TD3(+HER): p_llm = 0, lambda_im = 0")
     p.add_argument("--critic-uses-controller-data", action="store_true")
     p.add_argument("--q-filter", action="store_true", help="imitate only where the critic prefers the controller")
+    p.add_argument("--lambda-label", type=float, default=0.0,
+                   help="label the policy's own steps with the controller's action too, and imitate those labels "
+                        "with this weight (DAgger-style; not in the paper; 0: off)")
     # TD3, stable-baselines3 defaults except gamma
     p.add_argument("--gamma", type=float, default=None, help="default: 0.975 panda-gym, 0.96 RLBench-like")
     p.add_argument("--lr", type=float, default=1e-3)
@@ -106,7 +109,8 @@ def main(argv=None) -> dict:
     env = make_task_env(args.task, seed=args.seed)
     controller = ControllerModule(load_task_controller(args.task, args.controller),
                                   env.observation_layout, env.action_layout)
-    p_llm, p_min, lambda_im = (0.0, 0.0, 0.0) if args.no_controller else (args.p_llm, args.p_min, args.lambda_im)
+    p_llm, p_min, lambda_im, lambda_label = ((0.0, 0.0, 0.0, 0.0) if args.no_controller
+                                             else (args.p_llm, args.p_min, args.lambda_im, args.lambda_label))
     selector = DecayingBernoulliSelector(p_llm, args.lambda_annl, p_min=p_min)
 
     # Networks: deterministic actor with Gaussian exploration noise, twin critics.
@@ -122,14 +126,18 @@ def main(argv=None) -> dict:
         goal_store = GoalStore(2 * capacity, env.observation_spec["desired_goal"].shape[-1])
         transform = GoalRelabel(goal_store, env.goal_reward_fn, env.goal_success_fn, her_ratio=args.her_ratio)
 
-    def make_buffer():
+    def make_buffer(transform=None):
         return TensorDictReplayBuffer(storage=LazyTensorStorage(capacity), transform=transform)
 
-    llm_buffer, rl_buffer = make_buffer(), make_buffer()
+    # R_LLM feeds the imitation term, whose labels only hold for the goal the controller saw:
+    # relabel it only when the critic learns from it too (the loss then skips relabelled rows).
+    llm_buffer = make_buffer(transform if args.critic_uses_controller_data else None)
+    rl_buffer = make_buffer(transform)
     collector = LLMMixedCollector(
         lambda: make_task_env(args.task, seed=args.seed), policy, controller, selector,
         frames_per_batch=args.frames_per_batch, total_frames=args.total_steps,
         llm_buffer=llm_buffer, rl_buffer=rl_buffer, goal_store=goal_store,
+        label_key="controller_action" if lambda_label > 0 else None,
         exclude_keys=[k for key in BOOKKEEPING_KEYS for k in (key, ("next", key))],
     )
     collector.set_seed(args.seed)
@@ -138,7 +146,7 @@ def main(argv=None) -> dict:
     # deactivate_vmap: on a CPU a loop over the two critics is faster than vmap (measured 10 vs 15 ms/update).
     loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=lambda_im,
                      critic_uses_controller_data=args.critic_uses_controller_data, q_filter=args.q_filter,
-                     deactivate_vmap=True)
+                     lambda_label=lambda_label, deactivate_vmap=True)
     loss.make_value_estimator(gamma=args.gamma)
     target_update = SoftUpdate(loss, tau=args.tau)
     # fused: one kernel for all parameters, 2.6x faster than the default per-tensor loop on a CPU.
@@ -198,6 +206,8 @@ def main(argv=None) -> dict:
             if meta is not None:
                 logger.log_scalar("train/loss_actor_total", loss_a.item(), step=frames)
                 logger.log_scalar("train/loss_imitation", meta["loss_imitation"].item(), step=frames)
+                if lambda_label > 0:
+                    logger.log_scalar("train/loss_label", meta["loss_label"].item(), step=frames)
         logger.log_scalar("train/p_llm", collector.p, step=frames)
         logger.log_scalar("train/from_controller", batch["from_controller"].float().mean().item(), step=frames)
         if frames >= next_eval:

@@ -56,6 +56,19 @@ def test_quarter_probability_routes_binomially_and_flags_match_buffers():
     torch.testing.assert_close(stored["action"], expected, atol=1e-5, rtol=0)
 
 
+def test_labels_give_every_step_the_controllers_action():
+    collector, llm, rl, _, _ = build(0.25, total=400, fpb=200, label_key="controller_action")
+    collect_all(collector)
+    for buffer in (llm, rl):
+        stored = buffer[:]
+        expected = ((stored["desired_goal"] - stored["observation"][:, :3]) / 0.05).clamp(-1, 1)
+        torch.testing.assert_close(stored["controller_action"], expected, atol=1e-5, rtol=0)
+        assert stored["controller_ok"].all()
+    # On the controller's own steps the label is the action taken; the policy's differ from it.
+    torch.testing.assert_close(llm[:]["controller_action"], llm[:]["action"])
+    assert (rl[:]["controller_action"] - rl[:]["action"]).abs().max() > 0.1
+
+
 def test_p_decays_per_env_step_in_process():
     collector, llm, rl, _, _ = build(0.9, decay=0.995, total=400, fpb=400)
     data = collect_all(collector)

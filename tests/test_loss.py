@@ -175,3 +175,47 @@ def test_fused_actor_loss_matches_torchrl_td3_actor_loss_plus_imitation(nets):
     assert metadata["loss_imitation"] > 0
     # The critics get no gradient from the actor loss.
     assert all(p.grad is None for p in loss.qvalue_network_params.values(True, True))
+
+
+def test_imitation_skips_hindsight_relabelled_rows(nets):
+    """A controller action is a label for the goal it was chosen for, not for a relabelled one."""
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=1.0, deactivate_vmap=True)
+    td = fake_batch()
+    relabelled = torch.arange(64) % 4 != 0  # 3 of 4 rows relabelled, as with her_ratio 0.8
+    td["controller", "her", "relabelled"] = relabelled.unsqueeze(-1)
+    with torch.no_grad():
+        pred = actor(td["controller"].select("observation", "desired_goal"))["action"]
+    err = (pred - td["controller", "action"]).pow(2).sum(-1)
+    expected = err[~relabelled].mean()
+    torch.testing.assert_close(loss.imitation_loss(td).detach(), expected)
+    torch.testing.assert_close(loss.actor_loss(td)[1]["loss_imitation"], expected)  # the fused path
+    torch.testing.assert_close(ImitationLoss(actor)(td)["loss_imitation"].detach(), expected)
+    # Changing a relabelled row's target changes nothing.
+    td["controller", "action"][relabelled] = 0.0
+    torch.testing.assert_close(loss.imitation_loss(td).detach(), expected)
+
+
+def test_label_term_pulls_the_actor_toward_labels_on_rl_rows_only(nets):
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=1.0, lambda_label=0.5,
+                     deactivate_vmap=True)
+    td = fake_batch()
+    td["controller_action"] = torch.rand(64, 3) * 2 - 1
+    ok = torch.arange(64) % 2 == 0
+    td["controller_ok"] = ok.unsqueeze(-1)
+    td["her", "relabelled"] = (torch.arange(64) % 3 == 0).unsqueeze(-1)
+    with torch.no_grad():
+        pred = actor(td.select("observation", "desired_goal"))["action"]
+    keep = ok & ~td["her", "relabelled"].squeeze(-1)
+    expected = 0.5 * (pred - td["controller_action"]).pow(2).sum(-1)[keep].mean()
+    total, metadata = loss.actor_loss(td)
+    torch.testing.assert_close(metadata["loss_label"], expected)
+    loss.lambda_label = 0.0
+    torch.testing.assert_close(total.detach(), loss.actor_loss(td)[0].detach() + expected)
+    loss.lambda_label = 0.5
+    # Its gradient moves the actor toward the labels.
+    label_only = loss.label_loss(td)
+    label_only.backward()
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in loss.actor_network_params.values(True, True))
+    assert all(p.grad is None for p in loss.qvalue_network_params.values(True, True))

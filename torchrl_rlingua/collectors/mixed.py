@@ -45,6 +45,9 @@ class LLMMixedCollector(BaseCollector):
         goal_store: for hindsight relabelling; whole episodes' achieved goals are written there
             (see :mod:`torchrl_rlingua.data.her`) and transitions are routed when their episode ends.
         flag_key: name of the provenance flag.
+        label_key: also label every step with the controller's action under this key (and
+            ``"controller_ok"``), for imitation on the policy's own states (see
+            :class:`ControllerMixer`); None: no labels.
         exclude_keys: entries not written to the buffers (they are still in the yielded batches).
         **collector_kwargs: passed to :class:`torchrl.collectors.Collector`.
     """
@@ -52,7 +55,8 @@ class LLMMixedCollector(BaseCollector):
     def __init__(self, create_env_fn, policy: TensorDictModuleBase, controller: ControllerModule | Callable,
                  selector: DecayingBernoulliSelector, *, frames_per_batch: int, total_frames: int = -1,
                  llm_buffer: ReplayBuffer, rl_buffer: ReplayBuffer, goal_store: GoalStore | None = None,
-                 flag_key: str = "from_controller", exclude_keys: list | None = None, **collector_kwargs):
+                 flag_key: str = "from_controller", label_key: str | None = None, exclude_keys: list | None = None,
+                 **collector_kwargs):
         super().__init__()
         if "replay_buffer" in collector_kwargs:
             raise TypeError("LLMMixedCollector writes to llm_buffer and rl_buffer itself: don't pass replay_buffer")
@@ -60,7 +64,8 @@ class LLMMixedCollector(BaseCollector):
             controller = ControllerModule(controller, td_in_out=True)
         self.controller, self.selector = controller, selector
         in_process = collector_kwargs.get("num_collectors") is None and collector_kwargs.get("backend", "direct") == "direct"
-        self.mixer = ControllerMixer(controller, selector, flag_key=flag_key, advance_per_step=in_process)
+        self.mixer = ControllerMixer(controller, selector, flag_key=flag_key, advance_per_step=in_process,
+                                     label_key=label_key)
         self.policy = TensorDictSequential(policy, self.mixer)
         self.router = TransitionRouter(llm_buffer, rl_buffer, flag_key=flag_key, goal_store=goal_store,
                                        exclude_keys=exclude_keys)

@@ -10,24 +10,44 @@ from tensordict.utils import NestedKey
 from torchrl.objectives import LossModule
 
 
+RELABELLED = ("her", "relabelled")
+
+
 def imitation_mse(actor: TensorDictModule, params: TensorDictBase, batch: TensorDictBase,
-                  action_key: NestedKey = "action", weight: torch.Tensor | None = None) -> torch.Tensor:
+                  action_key: NestedKey = "action", weight: torch.Tensor | None = None,
+                  relabelled_key: NestedKey = RELABELLED) -> torch.Tensor:
     """``mean ‖π(s) − a_ctrl‖²`` over a ``[N]`` controller batch (summed over action dims).
 
     ``actor`` runs with ``params`` (a loss module's functional copy of its weights), so the
     gradient reaches the actor's parameters only. Call under deterministic exploration, so that
     π(s) is the mean action (loss methods ending in ``loss`` are wrapped that way by TorchRL).
-    ``weight`` (``[N]``, optional) scales each sample's error before the mean.
+    ``weight`` (``[N]``, optional) scales each sample's error before the mean. Rows whose goal
+    was relabelled by hindsight (``relabelled_key``, when present) are left out: the controller
+    chose its action for the original goal, so it is no label for the relabelled observation.
     """
     with params.to_module(actor, preserve_module_state=False):
         pred = actor(batch.select(*actor.in_keys, strict=False)).get(action_key)
-    return action_mse(pred, batch.get(action_key), weight)
+    return action_mse(pred, batch.get(action_key), weight, original_goal_mask(batch, relabelled_key))
 
 
-def action_mse(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor | None = None) -> torch.Tensor:
-    """``mean ‖pred − target‖²`` over ``[N, A]`` actions (summed over A), each row scaled by ``weight [N]``."""
+def original_goal_mask(batch: TensorDictBase, relabelled_key: NestedKey = RELABELLED) -> torch.Tensor | None:
+    """``bool[N]``: True for rows that kept the goal they were collected with (None: no HER entry)."""
+    relabelled = batch.get(relabelled_key, None)
+    return None if relabelled is None else ~relabelled.reshape(batch.shape[0]).bool()
+
+
+def action_mse(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor | None = None,
+               mask: torch.Tensor | None = None) -> torch.Tensor:
+    """``mean ‖pred − target‖²`` over ``[N, A]`` actions (summed over A), each row scaled by ``weight [N]``.
+
+    With ``mask`` (``bool[N]``) the mean runs over the masked-in rows only (0 when there are none).
+    """
     error = (pred - target).pow(2).sum(-1)
-    return (error if weight is None else error * weight).mean()
+    if weight is not None:
+        error = error * weight
+    if mask is None:
+        return error.mean()
+    return torch.where(mask, error, torch.zeros_like(error)).sum() / mask.sum().clamp_min(1)
 
 
 class ImitationLoss(LossModule):
@@ -42,13 +62,15 @@ class ImitationLoss(LossModule):
 
     Input: ``td`` with the controller batch nested under ``tensor_keys.controller`` (``[N]``,
     holding the actor's in_keys and ``tensor_keys.controller_action``). Output:
-    ``loss_imitation`` (0 with no gradient when the nested batch is absent or empty).
+    ``loss_imitation`` (0 with no gradient when the nested batch is absent or empty). Rows
+    flagged ``tensor_keys.relabelled`` (hindsight-relabelled goals) do not count.
     """
 
     @dataclass
     class _AcceptedKeys:
         controller: NestedKey = "controller"
         controller_action: NestedKey = "action"
+        relabelled: NestedKey = RELABELLED
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
@@ -70,7 +92,8 @@ class ImitationLoss(LossModule):
         batch = tensordict.get(self.tensor_keys.controller, None)
         if batch is None or batch.numel() == 0 or batch.shape[0] == 0:
             return torch.zeros(())
-        mse = imitation_mse(self.actor_network, self.actor_network_params, batch, self.tensor_keys.controller_action)
+        mse = imitation_mse(self.actor_network, self.actor_network_params, batch, self.tensor_keys.controller_action,
+                            relabelled_key=self.tensor_keys.relabelled)
         return self.lambda_im * mse
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:

@@ -8,7 +8,7 @@ from tensordict import TensorDict, TensorDictBase, lazy_stack
 from tensordict.utils import NestedKey
 from torchrl.objectives import TD3Loss
 
-from .imitation import action_mse, imitation_mse
+from .imitation import RELABELLED, action_mse, imitation_mse, original_goal_mask
 
 
 class TD3BCLoss(TD3Loss):
@@ -26,7 +26,12 @@ class TD3BCLoss(TD3Loss):
       batches concatenated when ``critic_uses_controller_data=True``.
     * ``loss_actor``: TD3's actor term ``−Q₁(s, π(s))`` on the RL batch.
     * ``loss_imitation``: ``lambda_im · mean ‖π(s) − a_ctrl‖²`` on the controller batch (0 when
-      the nested batch is absent or empty). Its gradient reaches the actor only.
+      the nested batch is absent or empty). Its gradient reaches the actor only. Rows whose goal
+      hindsight relabelling replaced (``("her", "relabelled")``) are left out of the mean: the
+      controller's action answers the goal it was collected with. With ``lambda_label > 0`` it
+      also holds ``lambda_label · mean ‖π(s) − label(s)‖²`` on the RL batch, where the collector
+      labelled the policy's own steps with the controller's action (``label_key`` of
+      :class:`~torchrl_rlingua.collectors.LLMMixedCollector`; DAgger-style, not in the paper).
 
     ``forward`` returns the three separately; their sum is the full objective (TorchRL trainers
     sum every ``loss_*`` entry). :meth:`actor_loss` returns ``loss_actor + loss_imitation``, so
@@ -45,28 +50,36 @@ class TD3BCLoss(TD3Loss):
         q_filter: imitate only where the first critic rates the controller's action above the
             policy's (Nair et al. 2018's Q-filter; not in the RLingua paper), so the imitation
             term stops holding the policy back where it has surpassed the controller.
+        lambda_label: weight of imitating the controller's labels on the RL batch (0: off).
 
-    Keys (``set_keys``): TD3Loss's, plus ``controller="controller"`` (the nested batch) and
-    ``controller_action="action"`` (the controller's action inside it).
+    Keys (``set_keys``): TD3Loss's, plus ``controller="controller"`` (the nested batch),
+    ``controller_action="action"`` (the controller's action inside it) and
+    ``relabelled=("her", "relabelled")`` (the hindsight flag; absent means no row was relabelled),
+    ``controller_label="controller_action"`` and ``controller_label_ok="controller_ok"`` (the
+    labels on RL-batch rows).
     """
 
     @dataclass
     class _AcceptedKeys(TD3Loss._AcceptedKeys):
         controller: NestedKey = "controller"
         controller_action: NestedKey = "action"
+        relabelled: NestedKey = RELABELLED
+        controller_label: NestedKey = "controller_action"
+        controller_label_ok: NestedKey = "controller_ok"
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
     out_keys = [*TD3Loss.out_keys, "loss_imitation"]
 
     def __init__(self, actor_network, qvalue_network, *, action_spec=None, lambda_im: float = 1.0,
-                 critic_uses_controller_data: bool = False, q_filter: bool = False, loss_function: str = "l2",
-                 **td3_kwargs):
+                 critic_uses_controller_data: bool = False, q_filter: bool = False, lambda_label: float = 0.0,
+                 loss_function: str = "l2", **td3_kwargs):
         super().__init__(actor_network, qvalue_network, action_spec=action_spec,
                          loss_function=loss_function, **td3_kwargs)
-        if lambda_im < 0:
-            raise ValueError(f"lambda_im must be >= 0, got {lambda_im}")
+        if lambda_im < 0 or lambda_label < 0:
+            raise ValueError(f"lambda_im and lambda_label must be >= 0, got {lambda_im} and {lambda_label}")
         self.lambda_im = float(lambda_im)
+        self.lambda_label = float(lambda_label)
         self.critic_uses_controller_data = critic_uses_controller_data
         self.q_filter = q_filter
 
@@ -88,7 +101,25 @@ class TD3BCLoss(TD3Loss):
             return torch.zeros((), device=self.max_action.device)
         weight = self._q_filter_weight(batch) if self.q_filter else None
         return self.lambda_im * imitation_mse(self.actor_network, self.actor_network_params, batch,
-                                              self.tensor_keys.controller_action, weight)
+                                              self.tensor_keys.controller_action, weight, self.tensor_keys.relabelled)
+
+    def label_loss(self, rl_batch: TensorDictBase, actions: torch.Tensor | None = None) -> torch.Tensor:
+        """``lambda_label · mean ‖π(s) − label(s)‖²`` over the labelled RL rows (0 without labels).
+
+        ``actions`` (``[B, A]``): π(s) on ``rl_batch`` when the caller already computed it.
+        """
+        label = rl_batch.get(self.tensor_keys.controller_label, None)
+        if self.lambda_label == 0 or label is None:
+            return torch.zeros((), device=self.max_action.device)
+        if actions is None:
+            with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
+                obs = rl_batch.select(*self.actor_network.in_keys, strict=False).clone(False)
+                actions = self.actor_network(obs).get(self.tensor_keys.action)
+        mask = rl_batch.get(self.tensor_keys.controller_label_ok).reshape(rl_batch.shape[0]).bool()
+        original = original_goal_mask(rl_batch, self.tensor_keys.relabelled)
+        if original is not None:
+            mask = mask & original
+        return self.lambda_label * action_mse(actions, label, mask=mask)
 
     @torch.no_grad()
     def _q_filter_weight(self, batch: TensorDictBase) -> torch.Tensor:
@@ -112,18 +143,24 @@ class TD3BCLoss(TD3Loss):
         (``TD3Loss`` also runs the second one and discards it).
         """
         rl_batch, ctrl_batch = self._split(tensordict)
-        if ctrl_batch is None or self.lambda_im == 0 or self.q_filter:
+        if self.q_filter:
             loss, metadata = super().actor_loss(rl_batch)
-            imitation = self.imitation_loss(tensordict)
+            imitation, label = self.imitation_loss(tensordict), self.label_loss(rl_batch)
         else:
-            loss, metadata, imitation = self._fused_actor_loss(rl_batch, ctrl_batch)
-        metadata["loss_imitation"] = imitation.detach()
-        return loss + imitation, metadata
+            loss, metadata, imitation, label = self._fused_actor_loss(rl_batch, ctrl_batch)
+        metadata["loss_imitation"] = (imitation + label).detach()
+        metadata["loss_label"] = label.detach()
+        return loss + imitation + label, metadata
 
-    def _fused_actor_loss(self, rl_batch: TensorDictBase, ctrl_batch: TensorDictBase):
+    def _fused_actor_loss(self, rl_batch: TensorDictBase, ctrl_batch: TensorDictBase | None):
         obs_keys = self.actor_network.in_keys
         n_rl = rl_batch.shape[0]
-        obs = torch.cat([rl_batch.select(*obs_keys, strict=False), ctrl_batch.select(*obs_keys, strict=False)], 0)
+        use_ctrl = ctrl_batch is not None and self.lambda_im > 0
+        obs = rl_batch.select(*obs_keys, strict=False)
+        if use_ctrl:
+            obs = torch.cat([obs, ctrl_batch.select(*obs_keys, strict=False)], 0)
+        else:
+            obs = obs.clone(False)
         with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
             actions = self.actor_network(obs).get(self.tensor_keys.action)
         policy_td = rl_batch.select(*self.qvalue_network.in_keys, strict=False).clone(False)
@@ -133,8 +170,12 @@ class TD3BCLoss(TD3Loss):
             q1 = self.qvalue_network(policy_td).get(self.tensor_keys.state_action_value).squeeze(-1)
         weights = self._maybe_get_priority_weight(rl_batch)
         loss = self._reduce_loss(-q1, tensordict=rl_batch, weights=weights)
-        imitation = self.lambda_im * action_mse(actions[n_rl:], ctrl_batch.get(self.tensor_keys.controller_action))
-        return loss, {"state_action_value_actor": q1.detach().unsqueeze(0)}, imitation
+        imitation = torch.zeros((), device=loss.device)
+        if use_ctrl:
+            imitation = self.lambda_im * action_mse(actions[n_rl:], ctrl_batch.get(self.tensor_keys.controller_action),
+                                                    mask=original_goal_mask(ctrl_batch, self.tensor_keys.relabelled))
+        label = self.label_loss(rl_batch, actions[:n_rl])
+        return loss, {"state_action_value_actor": q1.detach().unsqueeze(0)}, imitation, label
 
     def value_loss(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, dict]:
         """TD3's critic loss on the RL batch (plus the controller batch when configured)."""
@@ -150,7 +191,7 @@ class TD3BCLoss(TD3Loss):
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         rl_batch, _ = self._split(tensordict)
         loss_actor, metadata_actor = TD3Loss.actor_loss(self, rl_batch)
-        loss_imitation = self.imitation_loss(tensordict)
+        loss_imitation = self.imitation_loss(tensordict) + self.label_loss(rl_batch)
         loss_qvalue, metadata_value = self.value_loss(tensordict)
         tensordict.set(self.tensor_keys.priority, metadata_value.pop("td_error").detach().max(0)[0])
         return TensorDict(loss_actor=loss_actor, loss_qvalue=loss_qvalue, loss_imitation=loss_imitation,
