@@ -23,7 +23,9 @@ LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller;
           "rlingua-bf16-utd0.5": "RLingua, --precision bf16 --utd 0.5", "rlingua-batch128": "RLingua, --batch-size 128",
           "rlingua-im5": "RLingua, --lambda-im 5 (ablation)", "rlingua-pmin0.1": "RLingua, --p-min 0.1 (ablation)",
           "rlingua-pmin0.1-utd2": "RLingua, --p-min 0.1 --utd 2 (ablation)",
-          "rlingua+critic_ctrl-pmin0.1": "RLingua, --p-min 0.1, critic also on R_LLM (ablation)"}
+          "rlingua+critic_ctrl-pmin0.1": "RLingua, --p-min 0.1, critic also on R_LLM (ablation)",
+          "rlingua-label1": "RLingua + controller labels on policy steps, --lambda-label 1 (ablation)",
+          "rlingua-label1-pmin0.1": "RLingua + labels, --lambda-label 1 --p-min 0.1 (ablation)"}
 
 
 def read_curve(run: Path) -> tuple[list[int], list[float]]:
@@ -139,21 +141,31 @@ def main(argv=None) -> None:
     p.add_argument("--also", nargs="*", default=[],
                    help="more results folders whose runs join the same tasks' figures and rows (e.g. ablations "
                         "beside a baseline sweep); outputs still go to --results")
+    p.add_argument("--also-methods", nargs="*", default=None,
+                   help="take only these methods from the --also folders (e.g. 'td3 controller': baselines from "
+                        "an earlier sweep beside a rerun of the method)")
     args = p.parse_args(argv)
     results = Path(args.results)
     folders = [results, *map(Path, args.also)]
+
+    def runs_of(folder: Path, task: str | None = None) -> list[Path]:
+        runs = finished_runs(folder, task)
+        if folder == results or args.also_methods is None:
+            return runs
+        return [r for r in runs if r.name.rsplit("-s", 1)[0] in args.also_methods]
+
     lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) | best eval (median) "
              "| steps-to-0.8 ratio vs TD3 | seeds |",
              "|---|---|---|---|---|---|---|---|"]
     tasks = sorted({d.name for folder in folders for d in folder.iterdir() if d.is_dir()})
     for task in tasks:
-        runs = collect([r for folder in folders for r in finished_runs(folder, task)])
+        runs = collect([r for folder in folders for r in runs_of(folder, task)])
         if not runs:
             continue
         plot_task(task, runs, results / f"{task}.png")
         lines += table_rows(task, runs, results)
     commands = sorted({(r / "command.txt").read_text().strip().replace(f"{ROOT}/", "")
-                       for folder in folders for r in finished_runs(folder) if (r / "command.txt").exists()})
+                       for folder in folders for r in runs_of(folder) if (r / "command.txt").exists()})
     text = "\n".join(lines) + "\n\nCommands, one per run (the controller alone: `python benchmarks/sweep.py --methods " + \
         "controller`):\n\n" + "\n".join(f"    python {c}" for c in commands) + "\n"
     (results / "results.md").write_text(text)

@@ -6,6 +6,7 @@
     python examples/train_rlingua.py --no-controller         # plain TD3+HER, same code path
     python examples/train_rlingua.py --controller my_ctrl.py # a controller from `rlingua synthesize`
     python examples/train_rlingua.py --precision bf16        # bf16 hidden layers: ~10% faster loop on AMX CPUs
+    python examples/train_rlingua.py --task PandaPush --lambda-label 1  # also imitate controller labels on policy steps
 
 Read top to bottom: env → controller → networks → buffers (+HER) → mixed collector → loss → loop.
 Outputs go to ``--out`` (default ``runs/<task>-<method>-s<seed>``): ``scalars/*.csv`` (TorchRL's

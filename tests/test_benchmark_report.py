@@ -42,3 +42,16 @@ def test_a_seed_in_two_folders_is_refused(tmp_path):
     write_run(tmp_path / "b" / "T" / "td3-s0", [0.2])
     with pytest.raises(ValueError, match="td3 seed 0"):
         load_report().main(["--results", str(tmp_path / "a"), "--also", str(tmp_path / "b")])
+
+
+def test_also_methods_takes_only_the_named_baselines(tmp_path):
+    rerun, earlier = tmp_path / "rerun", tmp_path / "earlier"
+    write_run(rerun / "T" / "rlingua-s0", [0.5, 0.9])
+    write_run(earlier / "T" / "rlingua-s0", [0.1, 0.2])  # superseded by the rerun: not a duplicate here
+    write_run(earlier / "T" / "td3-s0", [0.1, 0.3])
+    report = load_report()
+    report.main(["--results", str(rerun), "--also", str(earlier), "--also-methods", "td3"])
+    table = (rerun / "results.md").read_text()
+    rows = {line.split(" | ")[1]: line.split(" | ") for line in table.splitlines() if line.startswith("| T |")}
+    assert rows[report.LABELS["rlingua"]][4] == "0.90" and rows[report.LABELS["td3"]][4] == "0.30"
+    assert table.count("examples/train_rlingua.py") == 2

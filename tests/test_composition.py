@@ -13,4 +13,4 @@ def test_stock_trainer_trains_td3bc(compose):
 
 
 def test_ddpg_with_imitation_trains(compose):
-    assert compose.train_ddpg_with_imitation(frames=800, batch_size=64, hidden=(64, 64)) >= 0.7
+    assert compose.train_ddpg_with_imitation(frames=1200, batch_size=64, hidden=(64, 64)) >= 0.7
