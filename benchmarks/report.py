@@ -25,7 +25,7 @@ LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller;
           "rlingua-pmin0.1-utd2": "RLingua, --p-min 0.1 --utd 2 (ablation)",
           "rlingua+critic_ctrl-pmin0.1": "RLingua, --p-min 0.1, critic also on R_LLM (ablation)",
           "rlingua-label1": "RLingua + controller labels on policy steps, --lambda-label 1 (ablation)",
-          "rlingua-label1-pmin0.1": "RLingua + labels, --lambda-label 1 --p-min 0.1 (ablation)"}
+          "rlingua-label5": "RLingua + controller labels on policy steps, --lambda-label 5 (ablation)"}
 
 
 def read_curve(run: Path) -> tuple[list[int], list[float]]:
