@@ -144,6 +144,7 @@ def main(argv=None) -> None:
     p.add_argument("--also-methods", nargs="*", default=None,
                    help="take only these methods from the --also folders (e.g. 'td3 controller': baselines from "
                         "an earlier sweep beside a rerun of the method)")
+    p.add_argument("--tasks", nargs="*", default=None, help="only these tasks (default: every task found)")
     args = p.parse_args(argv)
     results = Path(args.results)
     folders = [results, *map(Path, args.also)]
@@ -157,7 +158,8 @@ def main(argv=None) -> None:
     lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) | best eval (median) "
              "| steps-to-0.8 ratio vs TD3 | seeds |",
              "|---|---|---|---|---|---|---|---|"]
-    tasks = sorted({d.name for folder in folders for d in folder.iterdir() if d.is_dir()})
+    tasks = sorted({d.name for folder in folders for d in folder.iterdir() if d.is_dir()} & set(args.tasks or [])
+                   if args.tasks else {d.name for folder in folders for d in folder.iterdir() if d.is_dir()})
     for task in tasks:
         runs = collect([r for folder in folders for r in runs_of(folder, task)])
         if not runs:
@@ -165,7 +167,8 @@ def main(argv=None) -> None:
         plot_task(task, runs, results / f"{task}.png")
         lines += table_rows(task, runs, results)
     commands = sorted({(r / "command.txt").read_text().strip().replace(f"{ROOT}/", "")
-                       for folder in folders for r in runs_of(folder) if (r / "command.txt").exists()})
+                       for folder in folders for task in tasks for r in runs_of(folder, task)
+                       if (r / "command.txt").exists()})
     text = "\n".join(lines) + "\n\nCommands, one per run (the controller alone: `python benchmarks/sweep.py --methods " + \
         "controller`):\n\n" + "\n".join(f"    python {c}" for c in commands) + "\n"
     (results / "results.md").write_text(text)
