@@ -158,8 +158,8 @@ def main(argv=None) -> None:
     lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) | best eval (median) "
              "| steps-to-0.8 ratio vs TD3 | seeds |",
              "|---|---|---|---|---|---|---|---|"]
-    tasks = sorted({d.name for folder in folders for d in folder.iterdir() if d.is_dir()} & set(args.tasks or [])
-                   if args.tasks else {d.name for folder in folders for d in folder.iterdir() if d.is_dir()})
+    found = {d.name for folder in folders for d in folder.iterdir() if d.is_dir()}
+    tasks = sorted(found & set(args.tasks) if args.tasks else found)
     for task in tasks:
         runs = collect([r for folder in folders for r in runs_of(folder, task)])
         if not runs:
