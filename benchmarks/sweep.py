@@ -74,7 +74,7 @@ def main(argv=None) -> None:
     p.add_argument("--eval-interval", type=int, default=None, help="default: budget / 20")
     p.add_argument("--jobs", type=int, default=2, help="runs in parallel (1 torch thread each)")
     p.add_argument("--results", default=str(ROOT / "benchmarks" / "results"))
-    p.add_argument("--tag", default="", help="suffix for method folders (ablations), e.g. '-utd0.5'")
+    p.add_argument("--tag", default="", help="suffix for the trained methods' folders (ablations), e.g. '-utd0.5'")
     p.add_argument("extra", nargs=argparse.REMAINDER, help="after '--': more train_rlingua.py arguments")
     args = p.parse_args(argv)
     steps = args.steps * len(args.tasks) if len(args.steps) == 1 else args.steps
@@ -87,7 +87,8 @@ def main(argv=None) -> None:
         interval = args.eval_interval or max(budget // 20, 100)
         for seed in args.seeds:
             for method in args.methods:
-                out = Path(args.results) / task / f"{method}{args.tag}-s{seed}"
+                tag = "" if method == "controller" else args.tag  # the controller alone has no ablations
+                out = Path(args.results) / task / f"{method}{tag}-s{seed}"
                 if method == "controller":
                     jobs.append(lambda t=task, s=seed, o=out: run_controller_alone(t, s, args.eval_episodes, o))
                 else:

@@ -23,7 +23,8 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import Composite, Unbounded
-from torchrl.envs import Compose, GymEnv, InitTracker, RewardSum, StepCounter, TransformedEnv
+import gymnasium as gym
+from torchrl.envs import Compose, GymWrapper, InitTracker, RewardSum, StepCounter, TransformedEnv
 from torchrl.envs.gym_like import BaseInfoDictReader
 
 from .panda_layouts import PANDA_ACTION_LAYOUTS, PANDA_OBSERVATION_LAYOUTS, canonical_task
@@ -62,6 +63,27 @@ class SuccessReader(BaseInfoDictReader):
         return {"success": Unbounded(shape=(1,), dtype=torch.bool)}
 
 
+class SeededEpisodes(gym.Wrapper):
+    """Makes every episode after a seeded reset reproducible.
+
+    panda-gym 3.0.7's ``RobotTaskEnv.reset`` runs ``self.task.np_random, _ = seeding.np_random(seed)``
+    on *every* reset, so a reset without a seed draws goals and object poses from OS entropy: only
+    the first episode after ``set_seed`` was reproducible. Here a seeded reset starts a generator
+    that hands each later reset its own seed; an env never seeded stays unseeded.
+    """
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self._episode_seeds: np.random.Generator | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._episode_seeds = np.random.default_rng(seed)
+        elif self._episode_seeds is not None:
+            seed = int(self._episode_seeds.integers(2**31))
+        return self.env.reset(seed=seed, options=options)
+
+
 def make_panda_env(task: str, *, seed: int | None = None, device: str = "cpu",
                    max_episode_steps: int | None = None, render_mode: str | None = None) -> TransformedEnv:
     """Build a panda-gym v3 task as a TorchRL env.
@@ -84,7 +106,7 @@ def make_panda_env(task: str, *, seed: int | None = None, device: str = "cpu",
     kwargs = {} if render_mode is None else {"render_mode": render_mode}
     if max_episode_steps is not None:
         kwargs["max_episode_steps"] = max_episode_steps
-    base = GymEnv(f"{name}-v3", device=device, **kwargs)
+    base = GymWrapper(SeededEpisodes(gym.make(f"{name}-v3", **kwargs)), device=device)
     base.set_info_dict_reader(SuccessReader())
     env = TransformedEnv(base, Compose(InitTracker(), StepCounter(), RewardSum()))
     if seed is not None:
