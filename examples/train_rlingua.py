@@ -164,7 +164,8 @@ def main(argv=None) -> dict:
         progress = json.loads((out / "progress.json").read_text())
 
     eval_env = make_task_env(args.task, seed=args.seed + 10_000)
-    frames, started = collector.frames, time.time()
+    frames, loop_started = collector.frames, time.time()
+    started = loop_started - progress.get("elapsed", 0.0)  # eval wall times count across resumes
     start_frames = frames
     next_eval = (frames // args.eval_interval + 1) * args.eval_interval
     next_checkpoint = (frames // args.checkpoint_interval + 1) * args.checkpoint_interval
@@ -181,6 +182,7 @@ def main(argv=None) -> dict:
         # An empty buffer (R_LLM under --no-controller) has no storage to save yet.
         empty = {name for name, rb in (("llm_buffer", llm_buffer), ("rl_buffer", rl_buffer)) if len(rb) == 0}
         checkpoint.save(out / "checkpoint", components=[c for c in checkpoint.components if c not in empty])
+        progress["elapsed"] = time.time() - started
         (out / "progress.json").write_text(json.dumps(progress))
 
     stop_at = frames + args.stop_after if args.stop_after else None
@@ -219,7 +221,7 @@ def main(argv=None) -> dict:
             next_checkpoint += args.checkpoint_interval
         if stop_at is not None and frames >= stop_at:
             break
-    loop_seconds = time.time() - started
+    loop_seconds = time.time() - loop_started
     finished = frames >= args.total_steps
     if finished and (not progress["evals"] or progress["evals"][-1]["step"] != frames):
         evaluate(frames)

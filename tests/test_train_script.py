@@ -44,6 +44,8 @@ def test_checkpoint_then_resume_continues_buffers_and_selector(tmp_path):
     p_b = progress_b["evals"][-1]["p"]
     assert p_a == pytest.approx(0.25 * 0.999**200, rel=1e-6)
     assert p_b == pytest.approx(0.25 * 0.999**400, rel=1e-6)
+    wall = [e["wall_time"] for e in progress_b["evals"]]
+    assert wall[-1] > progress_a["elapsed"] >= wall[0]  # wall time counts across the resume
     assert (tmp_path / "learning_curve.png").stat().st_size > 1000
 
 
