@@ -7,7 +7,8 @@ Loads ``<run>/checkpoint``'s R_LLM buffer, trains a fresh actor of the same shap
 the eval success every ``--eval-every`` updates. It tells whether the imitation term by itself
 could carry the policy to the controller's success on that data: R_LLM holds the controller's
 actions on the states of *mixed* episodes (the controller acts on a fraction p of the steps), not
-whole demonstrations.
+whole demonstrations. ``--with-labels`` (runs trained with ``--lambda-label``) adds R_RL's policy
+steps with the controller's label as target: the DAgger-style data set, cloned with no critic.
 """
 from __future__ import annotations
 
@@ -24,14 +25,28 @@ from torchrl_rlingua.models import make_td3_actor_critic
 from torchrl_rlingua.objectives.imitation import action_mse
 
 
-def load_llm_buffer(run: Path) -> TensorDictReplayBuffer:
-    folder = next((run / "checkpoint" / "components").glob("*-llm_buffer"), None)
+def load_buffer(run: Path, name: str) -> TensorDictReplayBuffer:
+    folder = next((run / "checkpoint" / "components").glob(f"*-{name}"), None)
     if folder is None:
-        raise FileNotFoundError(f"no llm_buffer in {run / 'checkpoint'}: was the run trained with a controller?")
+        raise FileNotFoundError(f"no {name} in {run / 'checkpoint'}: was the run trained with a controller?")
     config = json.loads((run / "config.json").read_text())
     rb = TensorDictReplayBuffer(storage=LazyTensorStorage(min(config["buffer_size"], config["total_steps"])))
     rb.loads(folder)
     return rb
+
+
+def cloning_data(run: Path, keys: list, with_labels: bool):
+    """Observations and target actions: R_LLM's, plus R_RL's labelled steps with ``with_labels``."""
+    llm = load_buffer(run, "llm_buffer")[:]
+    obs, target = [llm.select(*keys)], [llm["action"]]
+    if with_labels:
+        rl = load_buffer(run, "rl_buffer")[:]
+        if "controller_action" not in rl.keys():
+            raise KeyError(f"{run}'s R_RL has no controller labels: was it trained with --lambda-label?")
+        ok = rl["controller_ok"].reshape(-1)
+        obs.append(rl[ok].select(*keys))
+        target.append(rl["controller_action"][ok])
+    return torch.cat(obs), torch.cat(target)
 
 
 def main(argv=None) -> None:
@@ -42,26 +57,26 @@ def main(argv=None) -> None:
     p.add_argument("--eval-episodes", type=int, default=50)
     p.add_argument("--batch-size", type=int, default=256)
     p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--with-labels", action="store_true", help="also clone R_RL's controller labels")
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
 
     run = Path(args.run)
     task = json.loads((run / "config.json").read_text())["task"]
-    data = load_llm_buffer(run)[:]
     env = make_task_env(task, seed=10_000)
     actor, _ = make_td3_actor_critic(env)
     optim = torch.optim.Adam(actor.parameters(), lr=1e-3)
-    obs = data.select(*actor.in_keys)
-    print(f"{task}: {len(data)} controller transitions in {run}")
+    obs, target = cloning_data(run, actor.in_keys, args.with_labels)
+    print(f"{task}: {len(obs)} controller actions to clone from {run}")
     for update in range(args.updates + 1):
         if update % args.eval_every == 0:
             with torch.no_grad():
-                mse = action_mse(actor(obs.clone())["action"], data["action"]).item()
+                mse = action_mse(actor(obs.clone())["action"], target).item()
             success = evaluate_policy(env, actor, args.eval_episodes).success_rate
             print(f"updates {update:6d}  fit mse {mse:.4f}  eval success {success:.2f}", flush=True)
-        idx = torch.randint(len(data), (args.batch_size,))
-        loss = action_mse(actor(obs[idx].clone())["action"], data["action"][idx])
+        idx = torch.randint(len(obs), (args.batch_size,))
+        loss = action_mse(actor(obs[idx].clone())["action"], target[idx])
         optim.zero_grad()
         loss.backward()
         optim.step()
