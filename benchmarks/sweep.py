@@ -87,11 +87,11 @@ def main(argv=None) -> None:
         interval = args.eval_interval or max(budget // 20, 100)
         for seed in args.seeds:
             for method in args.methods:
-                tag = "" if method == "controller" else args.tag  # the controller alone has no ablations
-                out = Path(args.results) / task / f"{method}{tag}-s{seed}"
-                if method == "controller":
+                if method == "controller":  # the controller alone has no ablations, so no tag
+                    out = Path(args.results) / task / f"controller-s{seed}"
                     jobs.append(lambda t=task, s=seed, o=out: run_controller_alone(t, s, args.eval_episodes, o))
                 else:
+                    out = Path(args.results) / task / f"{method}{args.tag}-s{seed}"
                     run_extra = ["--eval-interval", str(interval), "--eval-episodes", str(args.eval_episodes), *extra]
                     jobs.append(lambda t=task, m=method, s=seed, b=budget, o=out, e=run_extra:
                                 run_training(t, m, s, b, o, e))
