@@ -33,7 +33,7 @@ from torchrl_rlingua.controllers import ControllerModule
 from torchrl_rlingua.data import GoalRelabel, GoalStore
 from torchrl_rlingua.envs import load_task_controller, make_task_env
 from torchrl_rlingua.evaluation import evaluate_policy
-from torchrl_rlingua.models import make_exploration_policy, make_td3_actor_critic
+from torchrl_rlingua.models import InputNormalizer, make_exploration_policy, make_td3_actor_critic, observation_keys
 from torchrl_rlingua.objectives import TD3BCLoss, sample_mixed_batch
 from torchrl_rlingua.plotting import plot_learning_curve
 
@@ -61,6 +61,8 @@ def parse_args(argv=None):
     p.add_argument("--lambda-label", type=float, default=0.0,
                    help="label the policy's own steps with the controller's action too, and imitate those labels "
                         "with this weight (DAgger-style; not in the paper; 0: off)")
+    p.add_argument("--normalize-q", action="store_true",
+                   help="divide the actor's -Q term by mean |Q| (TD3+BC-style; not in the paper)")
     # TD3, stable-baselines3 defaults except gamma
     p.add_argument("--gamma", type=float, default=None, help="default: 0.975 panda-gym, 0.96 RLBench-like")
     p.add_argument("--lr", type=float, default=1e-3)
@@ -73,6 +75,8 @@ def parse_args(argv=None):
     p.add_argument("--her-ratio", type=float, default=0.8, help="fraction of relabelled goals (0 disables HER)")
     p.add_argument("--frames-per-batch", type=int, default=50, help="env steps between bursts of updates")
     p.add_argument("--utd", type=float, default=1.0, help="gradient updates per env step")
+    p.add_argument("--obs-norm", action="store_true",
+                   help="z-score the networks' observation inputs with running statistics (HER's normaliser; not in the paper)")
     p.add_argument("--precision", choices=["fp32", "bf16"], default="fp32",
                    help="bf16: hidden layers under bfloat16 autocast (faster on CPUs with AMX)")
     # bookkeeping
@@ -115,7 +119,8 @@ def main(argv=None) -> dict:
     selector = DecayingBernoulliSelector(p_llm, args.lambda_annl, p_min=p_min)
 
     # Networks: deterministic actor with Gaussian exploration noise, twin critics.
-    actor, critic = make_td3_actor_critic(env, precision=args.precision)
+    normalizer = InputNormalizer(observation_keys(env)) if args.obs_norm else None
+    actor, critic = make_td3_actor_critic(env, precision=args.precision, normalizer=normalizer)
     policy = make_exploration_policy(actor, env.action_spec, sigma=args.exploration_noise)
 
     # Two buffers, R_LLM and R_RL. Goal envs relabel with HER from a goal store shared by both,
@@ -147,7 +152,7 @@ def main(argv=None) -> dict:
     # deactivate_vmap: on a CPU a loop over the two critics is faster than vmap (measured 10 vs 15 ms/update).
     loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=lambda_im,
                      critic_uses_controller_data=args.critic_uses_controller_data, q_filter=args.q_filter,
-                     lambda_label=lambda_label, deactivate_vmap=True)
+                     lambda_label=lambda_label, normalize_q=args.normalize_q, deactivate_vmap=True)
     loss.make_value_estimator(gamma=args.gamma)
     target_update = SoftUpdate(loss, tau=args.tau)
     # fused: one kernel for all parameters, 2.6x faster than the default per-tensor loop on a CPU.
@@ -156,7 +161,8 @@ def main(argv=None) -> dict:
 
     logger = CSVLogger(exp_name="scalars", log_dir=str(out))
     checkpoint = Checkpoint(loss=loss, collector=collector, llm_buffer=llm_buffer, rl_buffer=rl_buffer,
-                            optim_actor=optim_actor, optim_critic=optim_critic, rng=GlobalRNGState())
+                            optim_actor=optim_actor, optim_critic=optim_critic, rng=GlobalRNGState(),
+                            **({"normalizer": normalizer} if normalizer is not None else {}))
     progress = {"updates": 0, "evals": []}
     if args.resume:
         saved = json.loads((out / "checkpoint" / "manifest.json").read_text())["components"]
@@ -191,7 +197,10 @@ def main(argv=None) -> dict:
         n = batch.numel()
         frames += n
         bar.update(n)
-        if frames >= args.learning_starts:
+        if normalizer is not None:
+            normalizer.update(batch)
+        # Transitions reach the buffers when their episode ends: the first may still be in flight.
+        if frames >= args.learning_starts and len(rl_buffer) + len(llm_buffer) > 0:
             for _ in range(int(n * args.utd)):
                 td = sample_mixed_batch(rl_buffer, llm_buffer, args.batch_size)
                 loss_q, _ = loss.value_loss(td)

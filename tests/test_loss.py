@@ -219,3 +219,25 @@ def test_label_term_pulls_the_actor_toward_labels_on_rl_rows_only(nets):
     label_only.backward()
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in loss.actor_network_params.values(True, True))
     assert all(p.grad is None for p in loss.qvalue_network_params.values(True, True))
+
+
+def test_normalize_q_gives_the_actor_term_unit_scale(nets):
+    """TD3+BC-style: −Q₁/mean|Q₁| whatever the critic's scale, so λ weighs imitation against a unit term."""
+    env, actor, critic = nets
+    td = fake_batch()
+    losses = {}
+    for normalize in (False, True):
+        loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=0.0, normalize_q=normalize,
+                         deactivate_vmap=True)
+        with torch.no_grad():  # a critic whose values are ~ -40, like sparse-reward returns
+            last_bias = [k for k in loss.qvalue_network_params.keys(True, True) if k[-1] == "bias"][-1]
+            loss.qvalue_network_params[last_bias].fill_(-40.0)
+        total, metadata = loss.actor_loss(td)
+        q1 = metadata["state_action_value_actor"][0]
+        losses[normalize] = (total, q1, loss(td.clone())["loss_actor"])
+    raw, q1_raw, _ = losses[False]
+    scaled, q1, from_forward = losses[True]
+    torch.testing.assert_close(raw, -q1_raw.mean())
+    torch.testing.assert_close(scaled, -q1.mean() / q1.abs().mean())
+    torch.testing.assert_close(from_forward, scaled)
+    assert raw.item() > 30 and scaled.item() == pytest.approx(1.0, abs=0.05)

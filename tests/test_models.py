@@ -34,3 +34,58 @@ def test_bf16_networks_keep_float32_weights_outputs_and_gradients(env):
 def test_unknown_precision_is_refused(env):
     with pytest.raises(ValueError, match="precision"):
         make_td3_actor_critic(env, precision="fp16")
+
+
+def test_input_normalizer_z_scores_with_running_statistics():
+    from tensordict import TensorDict
+    from torchrl_rlingua.models import InputNormalizer
+
+    torch.manual_seed(0)
+    norm = InputNormalizer(["observation", "desired_goal"])
+    obs = torch.randn(2000, 4) * torch.tensor([0.1, 2.0, 0.001, 1.0]) + torch.tensor([1.0, -3.0, 0.5, 0.0])
+    goal = torch.randn(2000, 2) * 0.05
+    x = torch.cat([obs, goal], -1)
+    assert torch.equal(norm(x), x)  # identity before any update
+    for chunk in TensorDict(observation=obs, desired_goal=goal, batch_size=[2000]).split(300):
+        norm.update(chunk.reshape(-1, 2))  # any batch shape
+    z = norm(x)
+    torch.testing.assert_close(z.mean(0)[[0, 1, 3, 4, 5]], torch.zeros(5), atol=1e-4, rtol=0)
+    torch.testing.assert_close(z.std(0)[[0, 1, 3, 4, 5]], torch.ones(5), atol=1e-3, rtol=0)
+    assert z[:, 2].std() < 0.2  # a 1 mm spread stays small: the std is floored at eps = 1 cm
+    assert norm(torch.full((1, 6), 1e3)).max() == 5.0  # clipped
+    fresh = InputNormalizer(["observation", "desired_goal"])
+    fresh.load_state_dict(norm.state_dict())
+    torch.testing.assert_close(fresh(x), z)
+    with pytest.raises(ValueError, match="features"):
+        norm.update(TensorDict(observation=obs[:, :3], desired_goal=goal, batch_size=[2000]))
+
+
+def test_normalizer_reaches_the_losses_target_and_ensemble_copies():
+    from torchrl.objectives import TD3Loss
+    from torchrl_rlingua.models import InputNormalizer, observation_keys
+
+    env = make_panda_env("PandaReach", seed=0)
+    norm = InputNormalizer(observation_keys(env))
+    actor, critic = make_td3_actor_critic(env, hidden=(32, 32), normalizer=norm)
+    loss = TD3Loss(actor, critic, action_spec=env.action_spec, deactivate_vmap=True)
+    loss.make_value_estimator(gamma=0.9)
+    td = env.fake_tensordict().expand(64).clone()
+    for key in ("observation", "desired_goal", ("next", "observation"), ("next", "desired_goal")):
+        td[key] = torch.randn_like(td[key]) * 0.1 + 0.5
+    before_q, _ = loss.value_loss(td.clone())
+    with loss.target_actor_network_params.to_module(actor):
+        before_target = actor(td.clone())["action"]
+    norm.update(td)
+    after_q, _ = loss.value_loss(td.clone())
+    with loss.target_actor_network_params.to_module(actor):
+        after_target = actor(td.clone())["action"]
+    # The update on the shared module changed what the target actor and both critics compute.
+    assert not torch.allclose(before_target, after_target)
+    assert not torch.isclose(before_q, after_q)
+
+
+def test_normalizer_must_match_the_observation_keys(env):
+    from torchrl_rlingua.models import InputNormalizer
+
+    with pytest.raises(ValueError, match="in_keys"):
+        make_td3_actor_critic(env, normalizer=InputNormalizer(["observation"]))

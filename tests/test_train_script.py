@@ -75,3 +75,34 @@ def test_p_min_keeps_the_controller_acting_after_the_decay(tmp_path):
     # Without the floor p < 1e-13 after 300 steps: almost no controller steps after the first ~30.
     routed = summary["routed_llm"] / (summary["routed_llm"] + summary["routed_rl"])
     assert 0.12 < routed < 0.35
+
+
+def test_obs_norm_statistics_are_checkpointed_and_resumed(tmp_path):
+    from torchrl.checkpoint import Checkpoint
+    from torchrl_rlingua.models import InputNormalizer
+
+    def saved_normalizer():
+        norm = InputNormalizer(["observation", "desired_goal"])
+        Checkpoint(normalizer=norm).load(tmp_path / "checkpoint", components=["normalizer"])
+        return norm
+
+    train = load_script()
+    args = ["--total-steps", "200", "--eval-interval", "100", "--eval-episodes", "1", "--learning-starts", "50",
+            "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--obs-norm"]
+    train.main(args + ["--stop-after", "100"])
+    assert "observations=100" in repr(saved_normalizer())
+    train.main(args + ["--resume"])
+    norm = saved_normalizer()
+    assert "observations=200" in repr(norm)  # 100 restored + 100 new, not restarted from zero
+    obs = load_buffer(tmp_path, "rl_buffer", capacity=200)[:]
+    z = norm(torch.cat([obs["observation"], obs["desired_goal"]], -1))
+    assert z.abs().mean() < 2 and z.std() > 0.3  # the inputs the networks saw were z-scored
+
+
+def test_updates_wait_for_the_first_finished_episode(tmp_path):
+    """learning_starts below an episode's length: the buffers fill only when an episode ends."""
+    summary = load_script().main(["--total-steps", "120", "--frames-per-batch", "10", "--learning-starts", "10",
+                                  "--eval-interval", "120", "--eval-episodes", "1", "--batch-size", "16",
+                                  "--out", str(tmp_path), "--no-progress", "--no-controller"])
+    assert summary["finished"]
+    assert json.loads((tmp_path / "progress.json").read_text())["updates"] > 0

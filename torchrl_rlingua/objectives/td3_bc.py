@@ -51,6 +51,10 @@ class TD3BCLoss(TD3Loss):
             policy's (Nair et al. 2018's Q-filter; not in the RLingua paper), so the imitation
             term stops holding the policy back where it has surpassed the controller.
         lambda_label: weight of imitating the controller's labels on the RL batch (0: off).
+        normalize_q: divide the actor term by the batch's mean ``|Q₁(s, π(s))|`` (detached), as
+            Fujimoto & Gu's TD3+BC does with α = 1: the RL term then has unit scale and
+            ``lambda_im``/``lambda_label`` weigh imitation against it whatever the returns' scale
+            (with sparse rewards of −1 and γ = 0.975, |Q| reaches ~40). Not in the RLingua paper.
 
     Keys (``set_keys``): TD3Loss's, plus ``controller="controller"`` (the nested batch),
     ``controller_action="action"`` (the controller's action inside it) and
@@ -73,7 +77,7 @@ class TD3BCLoss(TD3Loss):
 
     def __init__(self, actor_network, qvalue_network, *, action_spec=None, lambda_im: float = 1.0,
                  critic_uses_controller_data: bool = False, q_filter: bool = False, lambda_label: float = 0.0,
-                 loss_function: str = "l2", **td3_kwargs):
+                 normalize_q: bool = False, loss_function: str = "l2", **td3_kwargs):
         super().__init__(actor_network, qvalue_network, action_spec=action_spec,
                          loss_function=loss_function, **td3_kwargs)
         if lambda_im < 0 or lambda_label < 0:
@@ -82,6 +86,7 @@ class TD3BCLoss(TD3Loss):
         self.lambda_label = float(lambda_label)
         self.critic_uses_controller_data = critic_uses_controller_data
         self.q_filter = q_filter
+        self.normalize_q = normalize_q
 
     def _set_in_keys(self):
         super()._set_in_keys()
@@ -148,9 +153,16 @@ class TD3BCLoss(TD3Loss):
             imitation, label = self.imitation_loss(tensordict), self.label_loss(rl_batch)
         else:
             loss, metadata, imitation, label = self._fused_actor_loss(rl_batch, ctrl_batch)
+        loss = self._maybe_normalize_q(loss, metadata)
         metadata["loss_imitation"] = (imitation + label).detach()
         metadata["loss_label"] = label.detach()
         return loss + imitation + label, metadata
+
+    def _maybe_normalize_q(self, loss: torch.Tensor, metadata: dict) -> torch.Tensor:
+        if not self.normalize_q:
+            return loss
+        q1 = metadata["state_action_value_actor"][0]  # [B]; TD3Loss's path holds both critics' values
+        return loss / q1.abs().mean().clamp_min(1e-6)
 
     def _fused_actor_loss(self, rl_batch: TensorDictBase, ctrl_batch: TensorDictBase | None):
         obs_keys = self.actor_network.in_keys
@@ -191,6 +203,7 @@ class TD3BCLoss(TD3Loss):
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         rl_batch, _ = self._split(tensordict)
         loss_actor, metadata_actor = TD3Loss.actor_loss(self, rl_batch)
+        loss_actor = self._maybe_normalize_q(loss_actor, metadata_actor)
         loss_imitation = self.imitation_loss(tensordict) + self.label_loss(rl_batch)
         loss_qvalue, metadata_value = self.value_loss(tensordict)
         tensordict.set(self.tensor_keys.priority, metadata_value.pop("td_error").detach().max(0)[0])
