@@ -5,8 +5,9 @@
 Per task: ``<task>.png`` in the paper's style (success vs env steps; mean over seeds after an
 exponential moving average with smoothing 0.95, min–max band across seeds, the controller alone as
 a horizontal line; the unsmoothed mean dotted, since EMA lags on short curves) and rows of ``results.md``: env steps to 0.8 and to 0.9 eval success (median
-and range over seeds; ">B" where a seed never got there within its budget B), final success, and
-the ratio of RLingua's median steps to TD3's.
+and range over seeds; ">B" where a seed never got there within its budget B), final success, the
+mean of the last five evals (whether a level is held, not just touched: one 50-episode eval has a
+std of ~0.06 at 0.7 success), the best eval, and the ratio of RLingua's median steps to TD3's.
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import statistics
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+HELD_EVALS = 5  # evals averaged for the "held" column
 LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller; +HER on goal tasks)", "controller": "controller alone",
           "rlingua+critic_ctrl": "RLingua, critic also on R_LLM (ablation)",
           "rlingua-qfilter": "RLingua + Q-filter on the imitation term (ablation)",
@@ -108,7 +110,8 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
     for method, seeds in runs.items():
         if method.startswith("controller"):
             values = [c[1][0] for c in seeds.values()]
-            rows.append(f"| {task} | {LABELS.get(method, method)} | – | – | {statistics.median(values):.2f} | – | – | {len(values)} |")
+            rows.append(f"| {task} | {LABELS.get(method, method)} | – | – | {statistics.median(values):.2f} | – | – | – "
+                        f"| {len(values)} |")
             continue
         budget = max(s[-1] for s, _ in seeds.values())
         cells = []
@@ -117,8 +120,10 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
             cells.append(text)
             medians[(method, threshold)] = med
         final = statistics.median(v[-1] for _, v in seeds.values())
+        held = statistics.median(statistics.mean(v[-HELD_EVALS:]) for _, v in seeds.values())
         best = statistics.median(max(v) for _, v in seeds.values())
-        rows.append(f"| {task} | {LABELS.get(method, method)} | {cells[0]} | {cells[1]} | {final:.2f} | {best:.2f} "
+        rows.append(f"| {task} | {LABELS.get(method, method)} | {cells[0]} | {cells[1]} | {final:.2f} | {held:.2f} "
+                    f"| {best:.2f} "
                     f"| RATIO:{method} | {len(seeds)} |")
     for i, row in enumerate(rows):
         if "RATIO:" in row:
@@ -155,9 +160,9 @@ def main(argv=None) -> None:
             return runs
         return [r for r in runs if r.name.rsplit("-s", 1)[0] in args.also_methods]
 
-    lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) | best eval (median) "
-             "| steps-to-0.8 ratio vs TD3 | seeds |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) "
+             f"| mean of last {HELD_EVALS} evals (median) | best eval (median) | steps-to-0.8 ratio vs TD3 | seeds |",
+             "|---|---|---|---|---|---|---|---|---|"]
     found = {d.name for folder in folders for d in folder.iterdir() if d.is_dir()}
     tasks = sorted(found & set(args.tasks) if args.tasks else found)
     for task in tasks:

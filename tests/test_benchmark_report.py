@@ -32,8 +32,9 @@ def test_rows_merge_folders_and_give_steps_to_threshold_and_ratio(tmp_path):
     rows = {line.split(" | ")[1]: line.split(" | ") for line in table.splitlines() if line.startswith("| T |")}
     rlingua, td3, ablated = rows[report.LABELS["rlingua"]], rows[report.LABELS["td3"]], rows["rlingua-x"]
     assert rlingua[2] == "150 [100, 200]" and td3[2] == "350 [300, 400]"
-    assert rlingua[6] == f"{150 / 350:.2f}" and rlingua[7] == "2 |"
-    assert ablated[2] == ">400" and ablated[4] == "0.20"
+    assert rlingua[7] == f"{150 / 350:.2f}" and rlingua[8] == "2 |"
+    assert ablated[2] == ">400" and ablated[4] == "0.20" and ablated[5] == "0.05"  # mean of the last evals
+    assert rlingua[5] == f"{(0.9 + 0.8625) / 2:.2f}"  # median over seeds of the last-eval means
     assert (ablation / "T.png").exists() and not (base / "T.png").exists()
 
 
