@@ -56,3 +56,15 @@ def test_also_methods_takes_only_the_named_baselines(tmp_path):
     rows = {line.split(" | ")[1]: line.split(" | ") for line in table.splitlines() if line.startswith("| T |")}
     assert rows[report.LABELS["rlingua"]][4] == "0.90" and rows[report.LABELS["td3"]][4] == "0.30"
     assert table.count("examples/train_rlingua.py") == 2
+
+
+def test_free_success_policy_does_not_move_the_robot():
+    import torch
+    from torchrl_rlingua.envs import make_task_env
+
+    script = load_repo_script("benchmarks/free_success.py")
+    env = make_task_env("PandaPush", seed=0)
+    traj = env.rollout(20, script.zero_action_policy(env))
+    assert torch.equal(traj["action"], torch.zeros(20, 3))
+    gripper = traj["next", "observation"][:, :3]
+    assert (gripper - gripper[0]).abs().max() < 2e-3  # the arm holds still under the zero action
