@@ -27,7 +27,8 @@ LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller;
           "rlingua-pmin0.1-utd2": "RLingua, --p-min 0.1 --utd 2 (ablation)",
           "rlingua+critic_ctrl-pmin0.1": "RLingua, --p-min 0.1, critic also on R_LLM (ablation)",
           "rlingua-label1": "RLingua + controller labels on policy steps, --lambda-label 1 (ablation)",
-          "rlingua-label5": "RLingua + controller labels on policy steps, --lambda-label 5 (ablation)"}
+          "rlingua-label5": "RLingua + controller labels on policy steps, --lambda-label 5 (ablation)",
+          "rlingua-label5-norm": "RLingua + labels (--lambda-label 5) + --obs-norm (ablation)"}
 
 
 def read_curve(run: Path) -> tuple[list[int], list[float]]:
@@ -64,11 +65,12 @@ def collect(task_runs: list[Path]) -> dict[str, dict[int, tuple[list[int], list[
     return runs
 
 
-def fmt_steps(values: list[int | None], budget: int) -> tuple[str, float | None]:
-    """"median [min, max]" over seeds; a seed that never got there counts as ">budget"."""
+def fmt_steps(values: list[int | None], budgets: list[int]) -> tuple[str, float | None]:
+    """"median [min, max]" over seeds; ">budget" when no seed got there (">lo–hi" if their budgets differ)."""
     reached = [v for v in values if v is not None]
     if not reached:
-        return f">{budget}", None
+        low, high = min(budgets), max(budgets)
+        return (f">{high}" if low == high else f">{low}–{high}"), None
     if len(reached) < len(values):
         return f"{len(reached)}/{len(values)} seeds: median of those {statistics.median(reached):.0f}", None
     med = statistics.median(reached)
@@ -113,10 +115,10 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
             rows.append(f"| {task} | {LABELS.get(method, method)} | – | – | {statistics.median(values):.2f} | – | – | – "
                         f"| {len(values)} |")
             continue
-        budget = max(s[-1] for s, _ in seeds.values())
+        budgets = [s[-1] for s, _ in seeds.values()]
         cells = []
         for threshold in (0.8, 0.9):
-            text, med = fmt_steps([steps_to(s, v, threshold) for s, v in seeds.values()], budget)
+            text, med = fmt_steps([steps_to(s, v, threshold) for s, v in seeds.values()], budgets)
             cells.append(text)
             medians[(method, threshold)] = med
         final = statistics.median(v[-1] for _, v in seeds.values())

@@ -68,3 +68,11 @@ def test_free_success_policy_does_not_move_the_robot():
     assert torch.equal(traj["action"], torch.zeros(20, 3))
     gripper = traj["next", "observation"][:, :3]
     assert (gripper - gripper[0]).abs().max() < 2e-3  # the arm holds still under the zero action
+
+
+def test_never_reached_names_each_seeds_budget_when_they_differ(tmp_path):
+    write_run(tmp_path / "T" / "td3-s0", [0.1, 0.2])            # budget 200
+    write_run(tmp_path / "T" / "td3-s1", [0.1, 0.2, 0.3, 0.4])  # budget 400
+    load_report().main(["--results", str(tmp_path)])
+    row = next(line for line in (tmp_path / "results.md").read_text().splitlines() if line.startswith("| T |"))
+    assert row.split(" | ")[2] == ">200–400"
