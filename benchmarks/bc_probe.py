@@ -35,6 +35,13 @@ def load_buffer(run: Path, name: str) -> TensorDictReplayBuffer:
     return rb
 
 
+def newest_transitions(rb: TensorDictReplayBuffer, n: int):
+    """The ``n`` most recently stored transitions (fewer if the buffer holds fewer), oldest first."""
+    if len(rb) == rb.storage.max_size:
+        raise ValueError("the buffer is full, so its storage order is no longer time order")
+    return rb.storage[max(len(rb) - n, 0): len(rb)]
+
+
 def cloning_data(run: Path, keys: list, with_labels: bool):
     """Observations and target actions: R_LLM's, plus R_RL's labelled steps with ``with_labels``."""
     llm = load_buffer(run, "llm_buffer")[:]

@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 from torchrl.checkpoint import Checkpoint
 
-from bc_probe import load_buffer  # sibling script
+from bc_probe import load_buffer, newest_transitions  # sibling script
 from torchrl_rlingua.envs import make_task_env
 from torchrl_rlingua.models import InputNormalizer, make_td3_actor_critic, observation_keys
 from torchrl_rlingua.objectives import TD3BCLoss
@@ -46,8 +46,7 @@ def main(argv=None) -> None:
     run = Path(args.run)
     env = make_task_env(json.loads((run / "config.json").read_text())["task"], seed=0)
     actor = load_actor(run, env)
-    rb = load_buffer(run, "rl_buffer")
-    data = rb.storage[max(len(rb) - args.last, 0): len(rb)]
+    data = newest_transitions(load_buffer(run, "rl_buffer"), args.last)
     if "controller_action" not in data.keys():
         raise KeyError(f"{run}'s R_RL has no controller labels: was it trained with --lambda-label?")
     data = data[data["controller_ok"].reshape(-1)]

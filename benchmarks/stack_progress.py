@@ -13,7 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from bc_probe import load_buffer  # sibling script
+from bc_probe import load_buffer, newest_transitions  # sibling script
 
 
 def main(argv=None) -> None:
@@ -27,11 +27,8 @@ def main(argv=None) -> None:
     task = json.loads((run / "config.json").read_text())["task"]
     if task != "PandaStack":
         raise ValueError(f"{run} is a {task} run; this diagnostic reads PandaStack's two-object goal")
-    rb = load_buffer(run, "rl_buffer")
-    if len(rb) == rb.storage.max_size:
-        raise ValueError("the R_RL buffer is full, so its storage order is no longer time order")
-    n = min(args.last, len(rb))
-    data = rb.storage[len(rb) - n: len(rb)]
+    data = newest_transitions(load_buffer(run, "rl_buffer"), args.last)
+    n = len(data)
     achieved, desired = data["next", "achieved_goal"], data["next", "desired_goal"]
     placed = [(achieved[:, i:i + 3] - desired[:, i:i + 3]).norm(dim=-1) < args.threshold for i in (0, 3)]
     both = placed[0] & placed[1]
