@@ -172,23 +172,19 @@ class _PandaTracker:
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description="Evaluate the shipped rule-based controller of a task.")
+    parser = argparse.ArgumentParser(description="Evaluate a task's rule-based controller (the shipped one by default).")
     parser.add_argument("task", help="PandaReach, PandaPush, PandaPickAndPlace, PandaSlide, PandaStack or an "
                                      "RLBench-like task (push_button, open_drawer, ...)")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-steps", type=int, default=None)
+    parser.add_argument("--controller", default=None, help="a controller .py file (loaded sandboxed) instead of the shipped one")
     args = parser.parse_args(argv)
 
-    if is_rlbench_task(args.task):
-        from .rlbench import RLBENCH_CONTROLLERS
+    from ..envs import load_task_controller
 
-        task, controller = args.task, RLBENCH_CONTROLLERS[args.task]
-    else:
-        from .panda import PANDA_CONTROLLERS
-
-        task = canonical_task(args.task)
-        controller = PANDA_CONTROLLERS[task]
+    task = args.task if is_rlbench_task(args.task) else canonical_task(args.task)
+    controller = load_task_controller(args.task, args.controller)
     report = evaluate_controller(task, controller, episodes=args.episodes, seed=args.seed, max_steps=args.max_steps)
     print(report.summary())
     if report.first_error:
