@@ -20,7 +20,7 @@ import torch
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from torchrl_rlingua.envs import make_task_env
-from torchrl_rlingua.evaluation import evaluate_policy
+from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
 from torchrl_rlingua.models import make_td3_actor_critic
 from torchrl_rlingua.objectives.imitation import action_mse
 
@@ -71,7 +71,7 @@ def main(argv=None) -> None:
 
     run = Path(args.run)
     task = json.loads((run / "config.json").read_text())["task"]
-    env = make_task_env(task, seed=10_000)
+    env = make_task_env(task)
     actor, _ = make_td3_actor_critic(env)
     optim = torch.optim.Adam(actor.parameters(), lr=1e-3)
     obs, target = cloning_data(run, actor.in_keys, args.with_labels)
@@ -80,7 +80,8 @@ def main(argv=None) -> None:
         if update % args.eval_every == 0:
             with torch.no_grad():
                 mse = action_mse(actor(obs.clone())["action"], target).item()
-            success = evaluate_policy(env, actor, args.eval_episodes).success_rate
+            seed = eval_round_seed(0, update // args.eval_every)
+            success = evaluate_policy(env, actor, args.eval_episodes, seed=seed).success_rate
             print(f"updates {update:6d}  fit mse {mse:.4f}  eval success {success:.2f}", flush=True)
         idx = torch.randint(len(obs), (args.batch_size,))
         loss = action_mse(actor(obs[idx].clone())["action"], target[idx])

@@ -5,8 +5,8 @@
 panda-gym's goal tasks can start solved or be solved by gravity alone: PandaStack checks the 6-D
 distance of both cubes to their targets against 0.1 m, so a start with the cubes near their
 targets counts as a success. This evaluates the zero action (no motion, fingers unchanged) on
-exactly the episodes a training run's evals see (``--seed`` + 10 000, ``--blocks`` consecutive
-blocks of ``--episodes``), and writes ``<results>/free_success.md``: per task the mean success
+exactly the episodes a training run's evals see (``eval_round_seed(--seed, k)`` for the first
+``--blocks`` eval rounds of ``--episodes`` each), and writes ``<results>/free_success.md``: per task the mean success
 and the range over blocks. Read a learnt policy's eval success against this floor.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ import torch
 from tensordict.nn import TensorDictModule
 
 from torchrl_rlingua.envs import make_task_env
-from torchrl_rlingua.evaluation import evaluate_policy
+from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -33,10 +33,10 @@ def zero_action_policy(env) -> TensorDictModule:
 
 
 def free_success(task: str, seed: int, blocks: int, episodes: int) -> list[float]:
-    """Zero-action success of each of ``blocks`` consecutive eval blocks."""
-    env = make_task_env(task, seed=seed + 10_000)
+    """Zero-action success of each of a run's first ``blocks`` eval rounds."""
+    env = make_task_env(task)
     policy = zero_action_policy(env)
-    return [evaluate_policy(env, policy, episodes).success_rate for _ in range(blocks)]
+    return [evaluate_policy(env, policy, episodes, seed=eval_round_seed(seed, k)).success_rate for k in range(blocks)]
 
 
 def main(argv=None) -> None:

@@ -50,11 +50,11 @@ def run_controller_alone(task: str, seed: int, episodes: int, out: Path) -> str:
         return f"{out}: done already"
     from torchrl_rlingua.controllers import ControllerModule
     from torchrl_rlingua.envs import load_task_controller, make_task_env
-    from torchrl_rlingua.evaluation import evaluate_policy
+    from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
 
-    env = make_task_env(task, seed=seed + 10_000)
+    env = make_task_env(task)
     controller = ControllerModule(load_task_controller(task), env.observation_layout, env.action_layout)
-    result = evaluate_policy(env, controller, episodes)
+    result = evaluate_policy(env, controller, episodes, seed=eval_round_seed(seed, 0))  # a run's first eval
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "eval.csv", "w", newline="") as f:
         writer = csv.writer(f)

@@ -32,7 +32,7 @@ from torchrl_rlingua.collectors import DecayingBernoulliSelector, LLMMixedCollec
 from torchrl_rlingua.controllers import ControllerModule
 from torchrl_rlingua.data import GoalRelabel, GoalStore
 from torchrl_rlingua.envs import load_task_controller, make_task_env
-from torchrl_rlingua.evaluation import evaluate_policy
+from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
 from torchrl_rlingua.models import InputNormalizer, make_exploration_policy, make_td3_actor_critic, observation_keys
 from torchrl_rlingua.objectives import TD3BCLoss, sample_mixed_batch
 from torchrl_rlingua.plotting import plot_learning_curve
@@ -169,7 +169,7 @@ def main(argv=None) -> dict:
         checkpoint.load(out / "checkpoint", components=list(saved))
         progress = json.loads((out / "progress.json").read_text())
 
-    eval_env = make_task_env(args.task, seed=args.seed + 10_000)
+    eval_env = make_task_env(args.task)  # seeded per round by evaluate()
     frames, loop_started = collector.frames, time.time()
     started = loop_started - progress.get("elapsed", 0.0)  # eval wall times count across resumes
     start_frames = frames
@@ -178,7 +178,8 @@ def main(argv=None) -> dict:
     bar = tqdm(total=args.total_steps, initial=frames, disable=args.no_progress, unit="step")
 
     def evaluate(step: int) -> None:
-        result = evaluate_policy(eval_env, actor, args.eval_episodes)
+        round_seed = eval_round_seed(args.seed, len(progress["evals"]))
+        result = evaluate_policy(eval_env, actor, args.eval_episodes, seed=round_seed)
         progress["evals"].append({"step": step, "success": result.success_rate, "return": result.mean_return,
                                   "wall_time": time.time() - started, "p": collector.p})
         logger.log_scalar("eval/success", result.success_rate, step=step)

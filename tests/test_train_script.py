@@ -106,3 +106,17 @@ def test_updates_wait_for_the_first_finished_episode(tmp_path):
                                   "--out", str(tmp_path), "--no-progress", "--no-controller"])
     assert summary["finished"]
     assert json.loads((tmp_path / "progress.json").read_text())["updates"] > 0
+
+
+def test_a_resumed_run_continues_the_eval_rounds(tmp_path):
+    """Evals after a resume see new episodes, not the first rounds' again."""
+    train = load_script()
+    seeds = []
+    evaluate = train.evaluate_policy
+    train.evaluate_policy = lambda *a, seed, **kw: seeds.append(seed) or evaluate(*a, seed=seed, **kw)
+    args = ["--total-steps", "200", "--eval-interval", "50", "--eval-episodes", "1", "--learning-starts", "50",
+            "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--seed", "3"]
+    train.main(args + ["--stop-after", "100"])
+    train.main(args + ["--resume"])
+    assert seeds == [train.eval_round_seed(3, k) for k in range(4)]
+    assert len(set(seeds)) == 4

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
@@ -13,6 +14,16 @@ class EvalResult:
     mean_return: float
     mean_length: float
     episodes: int
+
+
+def eval_round_seed(run_seed: int, round_index: int) -> int:
+    """Seed of the ``round_index``-th evaluation of a training run seeded ``run_seed``.
+
+    Each round sees fresh episodes, and the same ones after a ``--resume`` (an env's own seeded
+    episode stream restarts at round 0 with the process). Offset from the training seed so that
+    eval episodes never replay training ones.
+    """
+    return int(np.random.SeedSequence([run_seed + 10_000, round_index]).generate_state(1)[0])
 
 
 @torch.no_grad()
