@@ -42,6 +42,19 @@ def newest_transitions(rb: TensorDictReplayBuffer, n: int):
     return rb.storage[max(len(rb) - n, 0): len(rb)]
 
 
+def finger_report(pred: torch.Tensor, label: torch.Tensor) -> list[str]:
+    """Finger command (last action dim) of ``pred`` vs ``label`` (``[N, A]``): error and sign agreement,
+    split into saturated labels (|a| ≥ 0.5: open or close) and gentle ones (|a| < 0.5)."""
+    finger, err = label[:, -1], (pred[:, -1] - label[:, -1]).pow(2)
+    lines = []
+    for name, rows in (("saturated |a| >= 0.5", finger.abs() >= 0.5), ("gentle |a| < 0.5", finger.abs() < 0.5)):
+        if rows.any():
+            agree = ((pred[rows, -1] > 0) == (finger[rows] > 0)).float().mean()
+            lines.append(f"finger labels {name}: {rows.float().mean():.2f} of steps, error {err[rows].mean():.3f}, "
+                         f"sign agreement {agree:.2f}")
+    return lines
+
+
 def cloning_data(run: Path, keys: list, with_labels: bool):
     """Observations and target actions: R_LLM's, plus R_RL's labelled steps with ``with_labels``."""
     llm = load_buffer(run, "llm_buffer")[:]
@@ -65,6 +78,8 @@ def main(argv=None) -> None:
     p.add_argument("--batch-size", type=int, default=256)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--with-labels", action="store_true", help="also clone R_RL's controller labels")
+    p.add_argument("--dim-weights", type=float, nargs="+", default=None,
+                   help="weight of each action dimension in the cloning loss (default: all 1)")
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -75,16 +90,20 @@ def main(argv=None) -> None:
     actor, _ = make_td3_actor_critic(env)
     optim = torch.optim.Adam(actor.parameters(), lr=1e-3)
     obs, target = cloning_data(run, actor.in_keys, args.with_labels)
+    scale = torch.ones(target.shape[-1]) if args.dim_weights is None else torch.tensor(args.dim_weights).sqrt()
+    if scale.shape != target.shape[-1:]:
+        raise ValueError(f"--dim-weights needs {target.shape[-1]} values (one per action dimension), got {len(scale)}")
     print(f"{task}: {len(obs)} controller actions to clone from {run}")
     for update in range(args.updates + 1):
         if update % args.eval_every == 0:
             with torch.no_grad():
-                mse = action_mse(actor(obs.clone())["action"], target).item()
+                pred = actor(obs.clone())["action"]
             seed = eval_round_seed(0, update // args.eval_every)
             success = evaluate_policy(env, actor, args.eval_episodes, seed=seed).success_rate
-            print(f"updates {update:6d}  fit mse {mse:.4f}  eval success {success:.2f}", flush=True)
+            print(f"updates {update:6d}  fit mse {action_mse(pred, target):.4f}  eval success {success:.2f}; "
+                  + "; ".join(finger_report(pred, target)), flush=True)
         idx = torch.randint(len(obs), (args.batch_size,))
-        loss = action_mse(actor(obs[idx].clone())["action"], target[idx])
+        loss = action_mse(actor(obs[idx].clone())["action"] * scale, target[idx] * scale)
         optim.zero_grad()
         loss.backward()
         optim.step()

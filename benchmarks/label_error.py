@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 from torchrl.checkpoint import Checkpoint
 
-from bc_probe import load_buffer, newest_transitions  # sibling script
+from bc_probe import finger_report, load_buffer, newest_transitions  # sibling script
 from torchrl_rlingua.envs import make_task_env
 from torchrl_rlingua.models import InputNormalizer, make_td3_actor_critic, observation_keys
 from torchrl_rlingua.objectives import TD3BCLoss
@@ -56,12 +56,8 @@ def main(argv=None) -> None:
     err = (pred - label).pow(2)
     print(f"{run}: {len(data)} labelled steps; squared error per action dim "
           f"{[round(e, 3) for e in err.mean(0).tolist()]}, summed {err.sum(-1).mean():.3f}")
-    finger = label[:, -1]
-    for name, rows in (("saturated |a| >= 0.5", finger.abs() >= 0.5), ("gentle |a| < 0.5", finger.abs() < 0.5)):
-        if rows.any():
-            agree = ((pred[rows, -1] > 0) == (finger[rows] > 0)).float().mean()
-            print(f"  finger labels {name}: {rows.float().mean():.2f} of steps, error {err[rows, -1].mean():.3f}, "
-                  f"sign agreement {agree:.2f}")
+    for line in finger_report(pred, label):
+        print("  " + line)
 
 
 if __name__ == "__main__":
