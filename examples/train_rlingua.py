@@ -63,6 +63,9 @@ def parse_args(argv=None):
                         "with this weight (DAgger-style; not in the paper; 0: off)")
     p.add_argument("--normalize-q", action="store_true",
                    help="divide the actor's -Q term by mean |Q| (TD3+BC-style; not in the paper)")
+    p.add_argument("--action-weights", type=float, nargs="+", default=None,
+                   help="weight of each action dimension in the imitation and label terms, e.g. 1 1 1 100 "
+                        "on PandaStack, whose finger commands are a few hundredths (not in the paper)")
     # TD3, stable-baselines3 defaults except gamma
     p.add_argument("--gamma", type=float, default=None, help="default: 0.975 panda-gym, 0.96 RLBench-like")
     p.add_argument("--lr", type=float, default=1e-3)
@@ -152,7 +155,8 @@ def main(argv=None) -> dict:
     # deactivate_vmap: on a CPU a loop over the two critics is faster than vmap (measured 10 vs 15 ms/update).
     loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=lambda_im,
                      critic_uses_controller_data=args.critic_uses_controller_data, q_filter=args.q_filter,
-                     lambda_label=lambda_label, normalize_q=args.normalize_q, deactivate_vmap=True)
+                     lambda_label=lambda_label, normalize_q=args.normalize_q,
+                     action_weights=args.action_weights, deactivate_vmap=True)
     loss.make_value_estimator(gamma=args.gamma)
     target_update = SoftUpdate(loss, tau=args.tau)
     # fused: one kernel for all parameters, 2.6x faster than the default per-tensor loop on a CPU.

@@ -241,3 +241,30 @@ def test_normalize_q_gives_the_actor_term_unit_scale(nets):
     torch.testing.assert_close(scaled, -q1.mean() / q1.abs().mean())
     torch.testing.assert_close(from_forward, scaled)
     assert raw.item() > 30 and scaled.item() == pytest.approx(1.0, abs=0.05)
+
+
+def test_action_weights_scale_each_dimension_of_the_imitation_and_label_terms(nets):
+    env, actor, critic = nets
+    weights = torch.tensor([1.0, 0.0, 100.0])
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=1.0, lambda_label=0.5,
+                     action_weights=weights.tolist(), deactivate_vmap=True)
+    td = fake_batch()
+    td["controller_action"] = torch.rand(64, 3) * 2 - 1
+    td["controller_ok"] = torch.ones(64, 1, dtype=torch.bool)
+    with torch.no_grad():
+        pred_rl = actor(td.select("observation", "desired_goal"))["action"]
+        pred_ctrl = actor(td["controller"].select("observation", "desired_goal"))["action"]
+    imitation = ((pred_ctrl - td["controller", "action"]).pow(2) * weights).sum(-1).mean()
+    label = 0.5 * ((pred_rl - td["controller_action"]).pow(2) * weights).sum(-1).mean()
+    _, metadata = loss.actor_loss(td)  # the fused path
+    torch.testing.assert_close(metadata["loss_label"], label)
+    torch.testing.assert_close(metadata["loss_imitation"], imitation + label)
+    torch.testing.assert_close(loss.imitation_loss(td).detach(), imitation)  # the unfused path
+    assert "action_weights" not in loss.state_dict()  # checkpoints stay loadable without the option
+
+
+@pytest.mark.parametrize("weights", [[1.0, 1.0], [1.0, -1.0, 1.0]])
+def test_action_weights_of_the_wrong_length_or_sign_are_refused(nets, weights):
+    env, actor, critic = nets
+    with pytest.raises(ValueError, match="one per action dimension"):
+        TD3BCLoss(actor, critic, action_spec=env.action_spec, action_weights=weights)

@@ -15,7 +15,7 @@ RELABELLED = ("her", "relabelled")
 
 def imitation_mse(actor: TensorDictModule, params: TensorDictBase, batch: TensorDictBase,
                   action_key: NestedKey = "action", weight: torch.Tensor | None = None,
-                  relabelled_key: NestedKey = RELABELLED) -> torch.Tensor:
+                  relabelled_key: NestedKey = RELABELLED, dim_weights: torch.Tensor | None = None) -> torch.Tensor:
     """``mean ‖π(s) − a_ctrl‖²`` over a ``[N]`` controller batch (summed over action dims).
 
     ``actor`` runs with ``params`` (a loss module's functional copy of its weights), so the
@@ -24,10 +24,11 @@ def imitation_mse(actor: TensorDictModule, params: TensorDictBase, batch: Tensor
     ``weight`` (``[N]``, optional) scales each sample's error before the mean. Rows whose goal
     was relabelled by hindsight (``relabelled_key``, when present) are left out: the controller
     chose its action for the original goal, so it is no label for the relabelled observation.
+    ``dim_weights`` (``[A]``, optional): see :func:`action_mse`.
     """
     with params.to_module(actor, preserve_module_state=False):
         pred = actor(batch.select(*actor.in_keys, strict=False)).get(action_key)
-    return action_mse(pred, batch.get(action_key), weight, original_goal_mask(batch, relabelled_key))
+    return action_mse(pred, batch.get(action_key), weight, original_goal_mask(batch, relabelled_key), dim_weights)
 
 
 def original_goal_mask(batch: TensorDictBase, relabelled_key: NestedKey = RELABELLED) -> torch.Tensor | None:
@@ -37,12 +38,15 @@ def original_goal_mask(batch: TensorDictBase, relabelled_key: NestedKey = RELABE
 
 
 def action_mse(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor | None = None,
-               mask: torch.Tensor | None = None) -> torch.Tensor:
+               mask: torch.Tensor | None = None, dim_weights: torch.Tensor | None = None) -> torch.Tensor:
     """``mean ‖pred − target‖²`` over ``[N, A]`` actions (summed over A), each row scaled by ``weight [N]``.
 
     With ``mask`` (``bool[N]``) the mean runs over the masked-in rows only (0 when there are none).
+    ``dim_weights`` (``[A]``) scales each action dimension's squared error before the sum, for a
+    dimension whose useful commands are much finer than the others' (PandaStack's finger squeeze).
     """
-    error = (pred - target).pow(2).sum(-1)
+    error = (pred - target).pow(2)
+    error = (error if dim_weights is None else error * dim_weights).sum(-1)
     if weight is not None:
         error = error * weight
     if mask is None:

@@ -55,6 +55,9 @@ class TD3BCLoss(TD3Loss):
             Fujimoto & Gu's TD3+BC does with α = 1: the RL term then has unit scale and
             ``lambda_im``/``lambda_label`` weigh imitation against it whatever the returns' scale
             (with sparse rewards of −1 and γ = 0.975, |Q| reaches ~40). Not in the RLingua paper.
+        action_weights: ``[A]`` weights of each action dimension's squared error in the imitation
+            and label terms (default: all 1). E.g. ``(1, 1, 1, 100)`` on PandaStack, whose
+            controller holds a cube with finger commands of a few hundredths. Not in the paper.
 
     Keys (``set_keys``): TD3Loss's, plus ``controller="controller"`` (the nested batch),
     ``controller_action="action"`` (the controller's action inside it) and
@@ -77,16 +80,28 @@ class TD3BCLoss(TD3Loss):
 
     def __init__(self, actor_network, qvalue_network, *, action_spec=None, lambda_im: float = 1.0,
                  critic_uses_controller_data: bool = False, q_filter: bool = False, lambda_label: float = 0.0,
-                 normalize_q: bool = False, loss_function: str = "l2", **td3_kwargs):
+                 normalize_q: bool = False, action_weights=None, loss_function: str = "l2", **td3_kwargs):
         super().__init__(actor_network, qvalue_network, action_spec=action_spec,
                          loss_function=loss_function, **td3_kwargs)
         if lambda_im < 0 or lambda_label < 0:
             raise ValueError(f"lambda_im and lambda_label must be >= 0, got {lambda_im} and {lambda_label}")
+        # Not persistent: follows .to(device) without changing the checkpointed state_dict.
+        self.register_buffer("action_weights", self._check_action_weights(action_weights), persistent=False)
         self.lambda_im = float(lambda_im)
         self.lambda_label = float(lambda_label)
         self.critic_uses_controller_data = critic_uses_controller_data
         self.q_filter = q_filter
         self.normalize_q = normalize_q
+
+    def _check_action_weights(self, action_weights) -> torch.Tensor | None:
+        if action_weights is None:
+            return None
+        weights = torch.as_tensor(action_weights, dtype=torch.float32, device=self.max_action.device)
+        action_dim = self.max_action.shape[-1] if self.max_action.ndim else None
+        if weights.ndim != 1 or (action_dim is not None and weights.shape[0] != action_dim) or (weights < 0).any():
+            raise ValueError(f"action_weights must be {action_dim} non-negative values (one per action dimension), "
+                             f"got {weights.tolist()}")
+        return weights
 
     def _set_in_keys(self):
         super()._set_in_keys()
@@ -106,7 +121,8 @@ class TD3BCLoss(TD3Loss):
             return torch.zeros((), device=self.max_action.device)
         weight = self._q_filter_weight(batch) if self.q_filter else None
         return self.lambda_im * imitation_mse(self.actor_network, self.actor_network_params, batch,
-                                              self.tensor_keys.controller_action, weight, self.tensor_keys.relabelled)
+                                              self.tensor_keys.controller_action, weight, self.tensor_keys.relabelled,
+                                              self.action_weights)
 
     def label_loss(self, rl_batch: TensorDictBase, actions: torch.Tensor | None = None) -> torch.Tensor:
         """``lambda_label · mean ‖π(s) − label(s)‖²`` over the labelled RL rows (0 without labels).
@@ -124,7 +140,7 @@ class TD3BCLoss(TD3Loss):
         original = original_goal_mask(rl_batch, self.tensor_keys.relabelled)
         if original is not None:
             mask = mask & original
-        return self.lambda_label * action_mse(actions, label, mask=mask)
+        return self.lambda_label * action_mse(actions, label, mask=mask, dim_weights=self.action_weights)
 
     @torch.no_grad()
     def _q_filter_weight(self, batch: TensorDictBase) -> torch.Tensor:
@@ -185,7 +201,8 @@ class TD3BCLoss(TD3Loss):
         imitation = torch.zeros((), device=loss.device)
         if use_ctrl:
             imitation = self.lambda_im * action_mse(actions[n_rl:], ctrl_batch.get(self.tensor_keys.controller_action),
-                                                    mask=original_goal_mask(ctrl_batch, self.tensor_keys.relabelled))
+                                                    mask=original_goal_mask(ctrl_batch, self.tensor_keys.relabelled),
+                                                    dim_weights=self.action_weights)
         label = self.label_loss(rl_batch, actions[:n_rl])
         return loss, {"state_action_value_actor": q1.detach().unsqueeze(0)}, imitation, label
 
