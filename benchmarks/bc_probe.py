@@ -21,7 +21,7 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from torchrl_rlingua.envs import make_task_env
 from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
-from torchrl_rlingua.models import make_td3_actor_critic
+from torchrl_rlingua.models import SB3_TD3_HIDDEN, make_td3_actor_critic
 from torchrl_rlingua.objectives.imitation import action_mse
 
 
@@ -78,6 +78,7 @@ def main(argv=None) -> None:
     p.add_argument("--batch-size", type=int, default=256)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--with-labels", action="store_true", help="also clone R_RL's controller labels")
+    p.add_argument("--hidden", type=int, nargs="+", default=None, help="the clone's hidden sizes (default: the run's)")
     p.add_argument("--dim-weights", type=float, nargs="+", default=None,
                    help="weight of each action dimension in the cloning loss (default: all 1)")
     args = p.parse_args(argv)
@@ -85,9 +86,10 @@ def main(argv=None) -> None:
     torch.manual_seed(0)
 
     run = Path(args.run)
-    task = json.loads((run / "config.json").read_text())["task"]
+    config = json.loads((run / "config.json").read_text())
+    task = config["task"]
     env = make_task_env(task)
-    actor, _ = make_td3_actor_critic(env)
+    actor, _ = make_td3_actor_critic(env, args.hidden or config.get("hidden", SB3_TD3_HIDDEN))
     optim = torch.optim.Adam(actor.parameters(), lr=1e-3)
     obs, target = cloning_data(run, actor.in_keys, args.with_labels)
     scale = torch.ones(target.shape[-1]) if args.dim_weights is None else torch.tensor(args.dim_weights).sqrt()

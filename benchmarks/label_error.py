@@ -21,7 +21,7 @@ from torchrl.checkpoint import Checkpoint
 
 from bc_probe import finger_report, load_buffer, newest_transitions  # sibling script
 from torchrl_rlingua.envs import make_task_env
-from torchrl_rlingua.models import InputNormalizer, make_td3_actor_critic, observation_keys
+from torchrl_rlingua.models import SB3_TD3_HIDDEN, InputNormalizer, make_td3_actor_critic, observation_keys
 from torchrl_rlingua.objectives import TD3BCLoss
 
 
@@ -32,7 +32,7 @@ def load_actor(run: Path, env):
     normalizer = None
     if config.get("obs_norm"):
         normalizer = components["normalizer"] = InputNormalizer(observation_keys(env))
-    actor, critic = make_td3_actor_critic(env, normalizer=normalizer)
+    actor, critic = make_td3_actor_critic(env, config.get("hidden", SB3_TD3_HIDDEN), normalizer=normalizer)
     components["loss"] = TD3BCLoss(actor, critic, action_spec=env.action_spec, deactivate_vmap=True)
     Checkpoint(**components).load(run / "checkpoint", components=list(components))
     return actor

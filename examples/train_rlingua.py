@@ -33,7 +33,8 @@ from torchrl_rlingua.controllers import ControllerModule
 from torchrl_rlingua.data import GoalRelabel, GoalStore
 from torchrl_rlingua.envs import load_task_controller, make_task_env
 from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
-from torchrl_rlingua.models import InputNormalizer, make_exploration_policy, make_td3_actor_critic, observation_keys
+from torchrl_rlingua.models import (SB3_TD3_HIDDEN, InputNormalizer, make_exploration_policy, make_td3_actor_critic,
+                                    observation_keys)
 from torchrl_rlingua.objectives import TD3BCLoss, sample_mixed_batch
 from torchrl_rlingua.plotting import plot_learning_curve
 
@@ -80,6 +81,8 @@ def parse_args(argv=None):
     p.add_argument("--utd", type=float, default=1.0, help="gradient updates per env step")
     p.add_argument("--obs-norm", action="store_true",
                    help="z-score the networks' observation inputs with running statistics (HER's normaliser; not in the paper)")
+    p.add_argument("--hidden", type=int, nargs="+", default=list(SB3_TD3_HIDDEN),
+                   help="hidden layer sizes of the actor and of each critic (default: SB3's TD3, 400 300)")
     p.add_argument("--precision", choices=["fp32", "bf16"], default="fp32",
                    help="bf16: hidden layers under bfloat16 autocast (faster on CPUs with AMX)")
     # bookkeeping
@@ -123,7 +126,7 @@ def main(argv=None) -> dict:
 
     # Networks: deterministic actor with Gaussian exploration noise, twin critics.
     normalizer = InputNormalizer(observation_keys(env)) if args.obs_norm else None
-    actor, critic = make_td3_actor_critic(env, precision=args.precision, normalizer=normalizer)
+    actor, critic = make_td3_actor_critic(env, args.hidden, precision=args.precision, normalizer=normalizer)
     policy = make_exploration_policy(actor, env.action_spec, sigma=args.exploration_noise)
 
     # Two buffers, R_LLM and R_RL. Goal envs relabel with HER from a goal store shared by both,

@@ -120,3 +120,16 @@ def test_a_resumed_run_continues_the_eval_rounds(tmp_path):
     train.main(args + ["--resume"])
     assert seeds == [train.eval_round_seed(3, k) for k in range(4)]
     assert len(set(seeds)) == 4
+
+
+def test_hidden_sizes_reach_the_networks_and_the_diagnostics(tmp_path):
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    label_error = load_repo_script("benchmarks/label_error.py")
+    load_script().main(["--total-steps", "100", "--eval-interval", "100", "--eval-episodes", "1",
+                        "--learning-starts", "50", "--batch-size", "16", "--out", str(tmp_path), "--no-progress",
+                        "--hidden", "64", "32"])
+    from torchrl_rlingua.envs import make_task_env
+    actor = label_error.load_actor(tmp_path, make_task_env("PandaReach"))  # fails on a size mismatch
+    widths = [p.shape[0] for name, p in actor.named_parameters() if name.endswith("weight")]
+    assert widths == [64, 32, 3]
