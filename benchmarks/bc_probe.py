@@ -19,9 +19,10 @@ from pathlib import Path
 import torch
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
-from torchrl_rlingua.envs import make_task_env
+from torchrl_rlingua.controllers import ControllerModule
+from torchrl_rlingua.envs import load_task_controller, make_task_env
 from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
-from torchrl_rlingua.models import SB3_TD3_HIDDEN, make_td3_actor_critic
+from torchrl_rlingua.models import SB3_TD3_HIDDEN, InputNormalizer, make_td3_actor_critic, observation_keys
 from torchrl_rlingua.objectives.imitation import action_mse
 
 
@@ -69,6 +70,13 @@ def cloning_data(run: Path, keys: list, with_labels: bool):
     return torch.cat(obs), torch.cat(target)
 
 
+def controller_actions(env, task: str, path: str, obs) -> torch.Tensor:
+    """``[N, A]`` actions of the controller file at ``path`` on the states ``obs`` (``[N]``)."""
+    controller = ControllerModule(load_task_controller(task, path), env.observation_layout, env.action_layout)
+    with torch.no_grad():
+        return torch.cat([controller(chunk.clone())["action"] for chunk in obs.split(4096)])
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--run", required=True, help="a train_rlingua.py output folder with a checkpoint")
@@ -79,6 +87,10 @@ def main(argv=None) -> None:
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--with-labels", action="store_true", help="also clone R_RL's controller labels")
     p.add_argument("--hidden", type=int, nargs="+", default=None, help="the clone's hidden sizes (default: the run's)")
+    p.add_argument("--relabel-with", default=None, metavar="CONTROLLER_PY",
+                   help="replace every target by this controller's action on the stored state (it must be "
+                        "stateless): how well would the clone fit another controller's labels on the same states")
+    p.add_argument("--obs-norm", action="store_true", help="z-score the clone's inputs (statistics of the data set)")
     p.add_argument("--dim-weights", type=float, nargs="+", default=None,
                    help="weight of each action dimension in the cloning loss (default: all 1)")
     args = p.parse_args(argv)
@@ -89,9 +101,16 @@ def main(argv=None) -> None:
     config = json.loads((run / "config.json").read_text())
     task = config["task"]
     env = make_task_env(task)
-    actor, _ = make_td3_actor_critic(env, args.hidden or config.get("hidden", SB3_TD3_HIDDEN))
+    keys = observation_keys(env)
+    obs, target = cloning_data(run, keys, args.with_labels)
+    if args.relabel_with:
+        target = controller_actions(env, task, args.relabel_with, obs)
+    normalizer = None
+    if args.obs_norm:
+        normalizer = InputNormalizer(keys)
+        normalizer.update(obs)
+    actor, _ = make_td3_actor_critic(env, args.hidden or config.get("hidden", SB3_TD3_HIDDEN), normalizer=normalizer)
     optim = torch.optim.Adam(actor.parameters(), lr=1e-3)
-    obs, target = cloning_data(run, actor.in_keys, args.with_labels)
     scale = torch.ones(target.shape[-1]) if args.dim_weights is None else torch.tensor(args.dim_weights).sqrt()
     if scale.shape != target.shape[-1:]:
         raise ValueError(f"--dim-weights needs {target.shape[-1]} values (one per action dimension), got {len(scale)}")

@@ -77,13 +77,3 @@ def test_never_reached_names_each_seeds_budget_when_they_differ(tmp_path):
     row = next(line for line in (tmp_path / "results.md").read_text().splitlines() if line.startswith("| T |"))
     assert row.split(" | ")[2] == ">200–400"
 
-
-def test_finger_report_splits_saturated_and_gentle_labels():
-    import torch
-
-    probe = load_repo_script("benchmarks/bc_probe.py")
-    label = torch.tensor([[0.0, 1.0], [0.0, -1.0], [0.0, -0.2], [0.0, -0.1]])
-    pred = torch.tensor([[0.0, 0.9], [0.0, -0.8], [0.0, 0.1], [0.0, -0.1]])  # one gentle sign flipped
-    saturated, gentle = probe.finger_report(pred, label)
-    assert "0.50 of steps" in saturated and "sign agreement 1.00" in saturated
-    assert "0.50 of steps" in gentle and "sign agreement 0.50" in gentle and "error 0.045" in gentle

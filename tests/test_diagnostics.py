@@ -1,0 +1,38 @@
+"""The diagnostics in benchmarks/ (bc_probe.py, label_error.py) on small real runs."""
+import sys
+from pathlib import Path
+
+import torch
+from conftest import load_repo_script
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))  # label_error imports its sibling bc_probe
+
+
+def test_finger_report_splits_saturated_and_gentle_labels():
+    probe = load_repo_script("benchmarks/bc_probe.py")
+    label = torch.tensor([[0.0, 1.0], [0.0, -1.0], [0.0, -0.2], [0.0, -0.1]])
+    pred = torch.tensor([[0.0, 0.9], [0.0, -0.8], [0.0, 0.1], [0.0, -0.1]])  # one gentle sign flipped
+    saturated, gentle = probe.finger_report(pred, label)
+    assert "0.50 of steps" in saturated and "sign agreement 1.00" in saturated
+    assert "0.50 of steps" in gentle and "sign agreement 0.50" in gentle and "error 0.045" in gentle
+
+
+def test_relabelling_with_the_shipped_controller_reproduces_the_collected_labels(tmp_path):
+    from torchrl_rlingua.envs import make_task_env
+    from torchrl_rlingua.models import observation_keys
+
+    load_repo_script("examples/train_rlingua.py").main(
+        ["--total-steps", "150", "--eval-interval", "150", "--eval-episodes", "1", "--learning-starts", "50",
+         "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--lambda-label", "1"])
+    probe = load_repo_script("benchmarks/bc_probe.py")
+    env = make_task_env("PandaReach")
+    obs, target = probe.cloning_data(tmp_path, observation_keys(env), with_labels=True)
+    assert len(obs) > 50
+    relabelled = probe.controller_actions(env, "PandaReach", str(ROOT / "torchrl_rlingua/controllers/panda/reach.py"), obs)
+    torch.testing.assert_close(relabelled, target)
+    # another controller gives other targets on the same states
+    halved = tmp_path / "halved.py"
+    halved.write_text("def controller(gripper_position, target_position):\n"
+                      "    return 0.5 * (target_position - gripper_position)\n")
+    assert not torch.allclose(probe.controller_actions(env, "PandaReach", str(halved), obs), target)
