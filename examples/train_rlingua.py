@@ -28,6 +28,7 @@ from torchrl.objectives import SoftUpdate
 from torchrl.record.loggers import CSVLogger
 from tqdm import tqdm
 
+from torchrl_rlingua.averaging import WeightAverage
 from torchrl_rlingua.collectors import DecayingBernoulliSelector, LLMMixedCollector
 from torchrl_rlingua.controllers import ControllerModule
 from torchrl_rlingua.data import GoalRelabel, GoalStore
@@ -81,6 +82,9 @@ def parse_args(argv=None):
     p.add_argument("--utd", type=float, default=1.0, help="gradient updates per env step")
     p.add_argument("--obs-norm", action="store_true",
                    help="z-score the networks' observation inputs with running statistics (HER's normaliser; not in the paper)")
+    p.add_argument("--eval-average", type=float, default=None, metavar="TAU",
+                   help="evaluate an exponential moving average of the actor's weights (rate TAU per actor update, "
+                        "e.g. 0.001) as eval/success, the live actor as eval/success_online (not in the paper)")
     p.add_argument("--hidden", type=int, nargs="+", default=list(SB3_TD3_HIDDEN),
                    help="hidden layer sizes of the actor and of each critic (default: SB3's TD3, 400 300)")
     p.add_argument("--precision", choices=["fp32", "bf16"], default="fp32",
@@ -166,10 +170,13 @@ def main(argv=None) -> dict:
     optim_actor = torch.optim.Adam(loss.actor_network_params.values(True, True), lr=args.lr, fused=True)
     optim_critic = torch.optim.Adam(loss.qvalue_network_params.values(True, True), lr=args.lr, fused=True)
 
+    average = WeightAverage(loss.actor_network_params, args.eval_average) if args.eval_average else None
+
     logger = CSVLogger(exp_name="scalars", log_dir=str(out))
+    optional = {"normalizer": normalizer, "actor_average": average}
     checkpoint = Checkpoint(loss=loss, collector=collector, llm_buffer=llm_buffer, rl_buffer=rl_buffer,
                             optim_actor=optim_actor, optim_critic=optim_critic, rng=GlobalRNGState(),
-                            **({"normalizer": normalizer} if normalizer is not None else {}))
+                            **{name: c for name, c in optional.items() if c is not None})
     progress = {"updates": 0, "evals": []}
     if args.resume:
         saved = json.loads((out / "checkpoint" / "manifest.json").read_text())["components"]
@@ -187,8 +194,16 @@ def main(argv=None) -> dict:
     def evaluate(step: int) -> None:
         round_seed = eval_round_seed(args.seed, len(progress["evals"]))
         result = evaluate_policy(eval_env, actor, args.eval_episodes, seed=round_seed)
-        progress["evals"].append({"step": step, "success": result.success_rate, "return": result.mean_return,
-                                  "wall_time": time.time() - started, "p": collector.p})
+        entry = {"step": step, "success": result.success_rate, "return": result.mean_return,
+                 "wall_time": time.time() - started, "p": collector.p}
+        if average is not None:  # the same episodes for both: a paired comparison
+            with average.applied_to(actor):
+                averaged = evaluate_policy(eval_env, actor, args.eval_episodes, seed=round_seed)
+            entry.update({"success": averaged.success_rate, "return": averaged.mean_return,
+                          "success_online": result.success_rate})
+            logger.log_scalar("eval/success_online", result.success_rate, step=step)
+            result = averaged
+        progress["evals"].append(entry)
         logger.log_scalar("eval/success", result.success_rate, step=step)
         bar.set_postfix(p=f"{collector.p:.3f}", success=f"{result.success_rate:.2f}")
 
@@ -222,6 +237,8 @@ def main(argv=None) -> dict:
                     loss_a.backward()
                     optim_actor.step()
                     target_update.step()
+                    if average is not None:
+                        average.update(loss.actor_network_params)
             logger.log_scalar("train/loss_qvalue", loss_q.item(), step=frames)
             if meta is not None:
                 logger.log_scalar("train/loss_actor_total", loss_a.item(), step=frames)
@@ -260,8 +277,11 @@ def main(argv=None) -> dict:
 
 
 def write_eval_csv(path: Path, evals: list[dict]) -> None:
+    fields = ["step", "success", "return", "wall_time", "p"]
+    if any("success_online" in e for e in evals):
+        fields.append("success_online")
     with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=["step", "success", "return", "wall_time", "p"])
+        writer = csv.DictWriter(f, fieldnames=fields)
         writer.writeheader()
         writer.writerows(evals)
 

@@ -133,3 +133,31 @@ def test_hidden_sizes_reach_the_networks_and_the_diagnostics(tmp_path):
     actor = label_error.load_actor(tmp_path, make_task_env("PandaReach"))  # fails on a size mismatch
     widths = [p.shape[0] for name, p in actor.named_parameters() if name.endswith("weight")]
     assert widths == [64, 32, 3]
+
+
+def test_eval_average_is_evaluated_beside_the_live_actor_and_resumed(tmp_path):
+    from tensordict import TensorDict
+    from torchrl.checkpoint import Checkpoint
+    from torchrl_rlingua.averaging import WeightAverage
+
+    train = load_script()
+    args = ["--total-steps", "300", "--eval-interval", "100", "--eval-episodes", "2", "--learning-starts", "50",
+            "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--eval-average", "0.01",
+            "--hidden", "32", "32"]
+    train.main(args + ["--stop-after", "200"])
+
+    def saved_average():
+        actor = train.make_td3_actor_critic(train.make_task_env("PandaReach"), [32, 32])[0]
+        average = WeightAverage(TensorDict.from_module(actor), tau=0.01)
+        Checkpoint(actor_average=average).load(tmp_path / "checkpoint", components=["actor_average"])
+        return average.average.data
+
+    first = saved_average()
+    train.main(args + ["--resume"])
+    second = saved_average()
+    # The resumed run kept updating the restored average (every tensor moved).
+    moved = (second - first).abs().sum()
+    assert all(v.abs().sum() > 0 for v in moved.values(True, True))
+    with open(tmp_path / "eval.csv") as f:
+        header, *rows = [line.strip().split(",") for line in f]
+    assert header[-1] == "success_online" and len(rows) == 3
