@@ -8,7 +8,8 @@ each), and prints the squared error per action dimension, then, for the finger c
 dimension), its error and how often π(s) has the label's sign, split into saturated labels
 (|a| ≥ 0.5: open or close) and gentle ones (|a| < 0.5: e.g. a controller squeezing a held cube by
 a few mm). A sign agreement near 0.5 on gentle labels means the policy opens a hand the controller
-keeps closed.
+keeps closed. For those flipped gentle labels it also prints how many of their nearest labelled
+states carry an open label: a policy that blurs a nearby phase switch shows a large share.
 """
 from __future__ import annotations
 
@@ -17,16 +18,19 @@ import json
 from pathlib import Path
 
 import torch
+from tensordict import TensorDict
 from torchrl.checkpoint import Checkpoint
 
 from bc_probe import finger_report, load_buffer, newest_transitions  # sibling script
+from torchrl_rlingua.averaging import WeightAverage
 from torchrl_rlingua.envs import make_task_env
 from torchrl_rlingua.models import SB3_TD3_HIDDEN, InputNormalizer, make_td3_actor_critic, observation_keys
 from torchrl_rlingua.objectives import TD3BCLoss
 
 
-def load_actor(run: Path, env):
-    """The run's trained actor (its observation normaliser too, for ``--obs-norm`` runs)."""
+def load_run(run: Path, env) -> tuple:
+    """The run's actor and its loaded checkpoint components (``loss``, ``normalizer`` for ``--obs-norm``
+    runs, ``actor_average`` for ``--eval-average`` runs); the actor holds the live weights."""
     config = json.loads((run / "config.json").read_text())
     components = {}
     normalizer = None
@@ -34,8 +38,15 @@ def load_actor(run: Path, env):
         normalizer = components["normalizer"] = InputNormalizer(observation_keys(env))
     actor, critic = make_td3_actor_critic(env, config.get("hidden", SB3_TD3_HIDDEN), normalizer=normalizer)
     components["loss"] = TD3BCLoss(actor, critic, action_spec=env.action_spec, deactivate_vmap=True)
+    if config.get("eval_average"):
+        components["actor_average"] = WeightAverage(TensorDict.from_module(actor), config["eval_average"])
     Checkpoint(**components).load(run / "checkpoint", components=list(components))
-    return actor
+    return actor, components
+
+
+def load_actor(run: Path, env):
+    """The run's trained (live) actor."""
+    return load_run(run, env)[0]
 
 
 def main(argv=None) -> None:
@@ -58,6 +69,26 @@ def main(argv=None) -> None:
           f"{[round(e, 3) for e in err.mean(0).tolist()]}, summed {err.sum(-1).mean():.3f}")
     for line in finger_report(pred, label):
         print("  " + line)
+    inputs = torch.cat([data[k] for k in actor.in_keys], -1)
+    gentle = label[:, -1].abs() < 0.5
+    flipped = (pred[:, -1] > 0) != (label[:, -1] > 0)
+    for name, rows in (("flips", gentle & flipped), ("keeps", gentle & ~flipped)):
+        if rows.any():
+            share = open_label_share_of_neighbours(inputs, label[:, -1], rows)
+            print(f"  gentle labels whose sign π(s) {name}: {share:.2f} of their 10 nearest labelled states "
+                  f"(z-scored inputs) carry an open command (>= 0.5)")
+
+
+def open_label_share_of_neighbours(inputs: torch.Tensor, finger: torch.Tensor, rows: torch.Tensor,
+                                   k: int = 10, at_most: int = 500) -> float:
+    """Of the ``k`` nearest other states of (up to ``at_most`` of) ``rows``, the share whose finger
+    label opens: near 1 means the policy smooths over a nearby open command, near 0 that it does not."""
+    z = (inputs - inputs.mean(0)) / inputs.std(0).clamp_min(1e-2)
+    query = torch.nonzero(rows).squeeze(-1)[:at_most]
+    dist = torch.cdist(z[query], z)
+    dist[torch.arange(len(query)), query] = float("inf")  # not its own neighbour
+    neighbours = dist.topk(k, largest=False).indices
+    return (finger[neighbours] >= 0.5).float().mean().item()
 
 
 if __name__ == "__main__":

@@ -36,3 +36,30 @@ def test_relabelling_with_the_shipped_controller_reproduces_the_collected_labels
     halved.write_text("def controller(gripper_position, target_position):\n"
                       "    return 0.5 * (target_position - gripper_position)\n")
     assert not torch.allclose(probe.controller_actions(env, "PandaReach", str(halved), obs), target)
+
+
+def test_target_actor_eval_loads_three_distinct_weight_sets(tmp_path):
+    from torchrl_rlingua.envs import make_task_env
+
+    load_repo_script("examples/train_rlingua.py").main(
+        ["--total-steps", "200", "--eval-interval", "200", "--eval-episodes", "1", "--learning-starts", "50",
+         "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--eval-average", "0.001",
+         "--hidden", "32", "32"])
+    script = load_repo_script("benchmarks/target_actor_eval.py")
+    _, weights = script.actor_weights(tmp_path, make_task_env("PandaReach"))
+    assert set(weights) == {"live", "target", "average"}
+    live, target, average = (weights[k]["module", "mlp", "0", "weight"] for k in ("live", "target", "average"))
+    # ~75 actor updates: the target (tau 0.005) moved further from the start than the slower average
+    assert not torch.allclose(live, target) and not torch.allclose(target, average)
+    assert (average - live).abs().sum() > (target - live).abs().sum()
+    rates = script.compare(tmp_path, rounds=1, episodes=2)
+    assert set(rates) == {"live", "target", "average"} and all(0 <= r <= 1 for r in rates.values())
+
+
+def test_open_label_share_of_neighbours_reads_the_labels_next_to_each_row():
+    label_error = load_repo_script("benchmarks/label_error.py")
+    inputs = torch.cat([torch.zeros(20, 2), torch.ones(20, 2) * 10]) + 0.01 * torch.randn(40, 2)
+    finger = torch.cat([torch.ones(20), -0.1 * torch.ones(20)])  # cluster 0 opens, cluster 1 squeezes
+    first, second = torch.arange(40) < 20, torch.arange(40) >= 20
+    assert label_error.open_label_share_of_neighbours(inputs, finger, first, k=5) == 1.0
+    assert label_error.open_label_share_of_neighbours(inputs, finger, second, k=5) == 0.0
