@@ -63,3 +63,19 @@ def test_open_label_share_of_neighbours_reads_the_labels_next_to_each_row():
     first, second = torch.arange(40) < 20, torch.arange(40) >= 20
     assert label_error.open_label_share_of_neighbours(inputs, finger, first, k=5) == 1.0
     assert label_error.open_label_share_of_neighbours(inputs, finger, second, k=5) == 0.0
+
+
+def test_proportional_stack_variant_commands_width_errors(tmp_path):
+    import numpy as np
+    from torchrl_rlingua.envs import load_task_controller
+
+    path = tmp_path / "stack_proportional.py"
+    variant = load_repo_script("benchmarks/variants/stack_proportional_fingers.py")
+    path.write_text(variant.proportional_variant(variant.SHIPPED.read_text()))
+    state = dict(gripper_position=np.array([0.0, 0.0, 0.2]), gripper_finger_distance=np.array([0.05]),
+                 object1_position=np.array([0.1, 0.1, 0.02]), object2_position=np.array([-0.1, -0.1, 0.02]),
+                 target1_position=np.array([0.0, 0.1, 0.02]), target2_position=np.array([0.0, 0.1, 0.06]))
+    shipped, proportional = load_task_controller("PandaStack"), load_task_controller("PandaStack", str(path))
+    assert shipped(**state)[-1] == 0.2  # approaching object1: open at full force
+    assert np.isclose(proportional(**state)[-1], 0.08 - 0.05)  # approaching: open to the fingers' limit
+    np.testing.assert_allclose(proportional(**state)[:3], shipped(**state)[:3])  # the arm moves the same
