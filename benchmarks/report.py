@@ -18,6 +18,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 HELD_EVALS = 5  # evals averaged for the "held" column
+LIVE_ACTOR = " (live actor)"  # method suffix for the live actor's evals of --eval-average runs
 LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller; +HER on goal tasks)", "controller": "controller alone",
           "rlingua+critic_ctrl": "RLingua, critic also on R_LLM (ablation)",
           "rlingua-qfilter": "RLingua + Q-filter on the imitation term (ablation)",
@@ -28,13 +29,20 @@ LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller;
           "rlingua+critic_ctrl-pmin0.1": "RLingua, --p-min 0.1, critic also on R_LLM (ablation)",
           "rlingua-label1": "RLingua + controller labels on policy steps, --lambda-label 1 (ablation)",
           "rlingua-label5": "RLingua + controller labels on policy steps, --lambda-label 5 (ablation)",
-          "rlingua-label5-norm": "RLingua + labels (--lambda-label 5) + --obs-norm (ablation)"}
+          "rlingua-label5-norm": "RLingua + labels (--lambda-label 5) + --obs-norm (ablation)",
+          "rlingua-label5-avg": "RLingua + labels (--lambda-label 5), averaged actor (--eval-average 0.001)",
+          "rlingua-label5-avg" + LIVE_ACTOR: "RLingua + labels (--lambda-label 5), live actor of the same runs"}
 
 
-def read_curve(run: Path) -> tuple[list[int], list[float]]:
+def read_curve(run: Path, column: str = "success") -> tuple[list[int], list[float]]:
     with open(run / "eval.csv") as f:
         rows = list(csv.DictReader(f))
-    return [int(r["step"]) for r in rows], [float(r["success"]) for r in rows]
+    return [int(r["step"]) for r in rows], [float(r[column]) for r in rows]
+
+
+def has_live_actor_column(run: Path) -> bool:
+    with open(run / "eval.csv") as f:
+        return "success_online" in next(csv.reader(f))
 
 
 def ema(values: list[float], smoothing: float = 0.95) -> list[float]:
@@ -62,6 +70,8 @@ def collect(task_runs: list[Path]) -> dict[str, dict[int, tuple[list[int], list[
         if int(seed) in runs.get(method, {}):
             raise ValueError(f"{run}: {method} seed {seed} is in more than one results folder")
         runs.setdefault(method, {})[int(seed)] = read_curve(run)
+        if has_live_actor_column(run):  # --eval-average: the averaged actor's row, then the live one's
+            runs.setdefault(method + LIVE_ACTOR, {})[int(seed)] = read_curve(run, "success_online")
     return runs
 
 

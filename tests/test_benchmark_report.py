@@ -77,3 +77,16 @@ def test_never_reached_names_each_seeds_budget_when_they_differ(tmp_path):
     row = next(line for line in (tmp_path / "results.md").read_text().splitlines() if line.startswith("| T |"))
     assert row.split(" | ")[2] == ">200–400"
 
+
+
+def test_eval_average_runs_report_the_averaged_and_the_live_actor(tmp_path):
+    run = tmp_path / "T" / "rlingua-label5-avg-s0"
+    write_run(run, [0.5, 0.9])
+    (run / "eval.csv").write_text("step,success,return,wall_time,p,success_online\n"
+                                  "100,0.5,-1.0,0.0,0.1,0.4\n200,0.9,-1.0,0.0,0.1,0.6\n")
+    report = load_report()
+    report.main(["--results", str(tmp_path)])
+    rows = {line.split(" | ")[1]: line.split(" | ") for line in (tmp_path / "results.md").read_text().splitlines()
+            if line.startswith("| T |")}
+    assert rows[report.LABELS["rlingua-label5-avg"]][4] == "0.90"
+    assert rows[report.LABELS["rlingua-label5-avg" + report.LIVE_ACTOR]][4] == "0.60"
