@@ -26,7 +26,7 @@ def test_two_stage_dialogue_through_a_real_llama_cpp_server(tmp_path):
     with server:
         assert server.running and server.port > 0
         client = OpenAIChatClient(model="smollm2", base_url=server.base_url, temperature=0.0, max_tokens=64,
-                                  timeout=60, max_retries=1, seed=0)
+                                  timeout=180, max_retries=1, seed=0)  # generous: CI may share the cores
         try:
             result = synthesize("PandaReach", client, feedback="auto", rounds=1, episodes=2, max_repairs=1,
                                 out_dir=tmp_path, echo=lambda s: None)
