@@ -136,10 +136,10 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
         best = statistics.median(max(v) for _, v in seeds.values())
         rows.append(f"| {task} | {LABELS.get(method, method)} | {cells[0]} | {cells[1]} | {final:.2f} | {held:.2f} "
                     f"| {best:.2f} "
-                    f"| RATIO:{method} | {len(seeds)} |")
+                    f"| RATIO[{method}] | {len(seeds)} |")
     for i, row in enumerate(rows):
-        if "RATIO:" in row:
-            method = row.split("RATIO:")[1].split(" ")[0]
+        if "RATIO[" in row:
+            method = row.split("RATIO[")[1].split("]")[0]  # method names may hold spaces
             ratio = "–"
             if method != "td3":
                 ours, theirs = medians.get((method, 0.8)), medians.get(("td3", 0.8))
@@ -148,7 +148,7 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
                     ratio = f"{ours / theirs:.2f}"
                 elif ours is not None and "td3" in runs:
                     ratio = f"< {ours / budget:.2f} (TD3 never reached 0.8)"
-            rows[i] = row.replace(f"RATIO:{method}", ratio)
+            rows[i] = row.replace(f"RATIO[{method}]", ratio)
     return rows
 
 

@@ -89,4 +89,5 @@ def test_eval_average_runs_report_the_averaged_and_the_live_actor(tmp_path):
     rows = {line.split(" | ")[1]: line.split(" | ") for line in (tmp_path / "results.md").read_text().splitlines()
             if line.startswith("| T |")}
     assert rows[report.LABELS["rlingua-label5-avg"]][4] == "0.90"
-    assert rows[report.LABELS["rlingua-label5-avg" + report.LIVE_ACTOR]][4] == "0.60"
+    live = rows[report.LABELS["rlingua-label5-avg" + report.LIVE_ACTOR]]
+    assert live[4] == "0.60" and "RATIO" not in live[7] and "live actor" not in live[7]
