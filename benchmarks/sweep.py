@@ -40,6 +40,8 @@ def run_training(task: str, method: str, seed: int, steps: int, out: Path, extra
     if proc.returncode != 0:
         return f"{out}: FAILED (exit {proc.returncode}, see {out / 'log.txt'})"
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    if "stopped_at" in summary:  # --stop-after: not finished, so no summary.json (the next sweep resumes it)
+        return f"{out}: stopped at {summary['stopped_at']} steps"
     summary["wall_seconds"] = time.time() - started
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     return f"{out}: success {summary['final_success']:.2f} in {summary['wall_seconds']:.0f} s"

@@ -91,3 +91,14 @@ def test_eval_average_runs_report_the_averaged_and_the_live_actor(tmp_path):
     assert rows[report.LABELS["rlingua-label5-avg"]][4] == "0.90"
     live = rows[report.LABELS["rlingua-label5-avg" + report.LIVE_ACTOR]]
     assert live[4] == "0.60" and "RATIO" not in live[7] and "live actor" not in live[7]
+
+
+def test_sweep_leaves_a_stopped_run_unfinished(tmp_path):
+    sweep = load_repo_script("benchmarks/sweep.py")
+    out = tmp_path / "PandaReach" / "rlingua-s0"
+    args = ["--eval-interval", "100", "--eval-episodes", "1", "--learning-starts", "50", "--batch-size", "16",
+            "--hidden", "32", "32"]
+    message = sweep.run_training("PandaReach", "rlingua", 0, 200, out, args + ["--stop-after", "100"])
+    assert message.endswith("stopped at 100 steps") and not (out / "summary.json").exists()
+    message = sweep.run_training("PandaReach", "rlingua", 0, 200, out, args)  # resumes and finishes
+    assert "success" in message and json.loads((out / "summary.json").read_text())["frames"] == 200
