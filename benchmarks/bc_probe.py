@@ -111,9 +111,10 @@ def main(argv=None) -> None:
         normalizer.update(obs)
     actor, _ = make_td3_actor_critic(env, args.hidden or config.get("hidden", SB3_TD3_HIDDEN), normalizer=normalizer)
     optim = torch.optim.Adam(actor.parameters(), lr=1e-3)
-    scale = torch.ones(target.shape[-1]) if args.dim_weights is None else torch.tensor(args.dim_weights).sqrt()
-    if scale.shape != target.shape[-1:]:
-        raise ValueError(f"--dim-weights needs {target.shape[-1]} values (one per action dimension), got {len(scale)}")
+    dim_weights = None if args.dim_weights is None else torch.tensor(args.dim_weights)
+    if dim_weights is not None and dim_weights.shape != target.shape[-1:]:
+        raise ValueError(f"--dim-weights needs {target.shape[-1]} values (one per action dimension), "
+                         f"got {len(dim_weights)}")
     print(f"{task}: {len(obs)} controller actions to clone from {run}")
     for update in range(args.updates + 1):
         if update % args.eval_every == 0:
@@ -124,7 +125,7 @@ def main(argv=None) -> None:
             print(f"updates {update:6d}  fit mse {action_mse(pred, target):.4f}  eval success {success:.2f}; "
                   + "; ".join(finger_report(pred, target)), flush=True)
         idx = torch.randint(len(obs), (args.batch_size,))
-        loss = action_mse(actor(obs[idx].clone())["action"] * scale, target[idx] * scale)
+        loss = action_mse(actor(obs[idx].clone())["action"], target[idx], dim_weights=dim_weights)
         optim.zero_grad()
         loss.backward()
         optim.step()
