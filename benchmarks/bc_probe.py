@@ -86,7 +86,7 @@ def main(argv=None) -> None:
     p.add_argument("--batch-size", type=int, default=256)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--with-labels", action="store_true", help="also clone R_RL's controller labels")
-    p.add_argument("--hidden", type=int, nargs="+", default=None, help="the clone's hidden sizes (default: the run's)")
+    p.add_argument("--hidden", type=int, nargs="+", default=None, help="the clone's hidden sizes (default: the run's actor's)")
     p.add_argument("--relabel-with", default=None, metavar="CONTROLLER_PY",
                    help="replace every target by this controller's action on the stored state (it must be "
                         "stateless): how well would the clone fit another controller's labels on the same states")
@@ -109,7 +109,8 @@ def main(argv=None) -> None:
     if args.obs_norm:
         normalizer = InputNormalizer(keys)
         normalizer.update(obs)
-    actor, _ = make_td3_actor_critic(env, args.hidden or config.get("hidden", SB3_TD3_HIDDEN), normalizer=normalizer)
+    hidden = args.hidden or config.get("actor_hidden") or config.get("hidden", SB3_TD3_HIDDEN)
+    actor, _ = make_td3_actor_critic(env, hidden, normalizer=normalizer)
     optim = torch.optim.Adam(actor.parameters(), lr=1e-3)
     dim_weights = None if args.dim_weights is None else torch.tensor(args.dim_weights)
     if dim_weights is not None and dim_weights.shape != target.shape[-1:]:

@@ -36,7 +36,8 @@ def load_run(run: Path, env) -> tuple:
     normalizer = None
     if config.get("obs_norm"):
         normalizer = components["normalizer"] = InputNormalizer(observation_keys(env))
-    actor, critic = make_td3_actor_critic(env, config.get("hidden", SB3_TD3_HIDDEN), normalizer=normalizer)
+    actor, critic = make_td3_actor_critic(env, config.get("hidden", SB3_TD3_HIDDEN), normalizer=normalizer,
+                                          actor_hidden=config.get("actor_hidden"))
     components["loss"] = TD3BCLoss(actor, critic, action_spec=env.action_spec, deactivate_vmap=True)
     if config.get("eval_average"):
         components["actor_average"] = WeightAverage(TensorDict.from_module(actor), config["eval_average"])

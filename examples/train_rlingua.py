@@ -86,7 +86,9 @@ def parse_args(argv=None):
                    help="evaluate an exponential moving average of the actor's weights (rate TAU per actor update, "
                         "e.g. 0.001) as eval/success, the live actor as eval/success_online (not in the paper)")
     p.add_argument("--hidden", type=int, nargs="+", default=list(SB3_TD3_HIDDEN),
-                   help="hidden layer sizes of the actor and of each critic (default: SB3's TD3, 400 300)")
+                   help="hidden layer sizes of each critic, and of the actor unless --actor-hidden (default: SB3's TD3, 400 300)")
+    p.add_argument("--actor-hidden", type=int, nargs="+", default=None,
+                   help="hidden layer sizes of the actor (default: --hidden)")
     p.add_argument("--precision", choices=["fp32", "bf16"], default="fp32",
                    help="bf16: hidden layers under bfloat16 autocast (faster on CPUs with AMX)")
     # bookkeeping
@@ -130,7 +132,8 @@ def main(argv=None) -> dict:
 
     # Networks: deterministic actor with Gaussian exploration noise, twin critics.
     normalizer = InputNormalizer(observation_keys(env)) if args.obs_norm else None
-    actor, critic = make_td3_actor_critic(env, args.hidden, precision=args.precision, normalizer=normalizer)
+    actor, critic = make_td3_actor_critic(env, args.hidden, precision=args.precision, normalizer=normalizer,
+                                          actor_hidden=args.actor_hidden)
     policy = make_exploration_policy(actor, env.action_spec, sigma=args.exploration_noise)
 
     # Two buffers, R_LLM and R_RL. Goal envs relabel with HER from a goal store shared by both,

@@ -1,3 +1,6 @@
+import subprocess
+import sys
+
 import pytest
 import torch
 from tensordict import TensorDict
@@ -268,3 +271,19 @@ def test_action_weights_of_the_wrong_length_or_sign_are_refused(nets, weights):
     env, actor, critic = nets
     with pytest.raises(ValueError, match="one per action dimension"):
         TD3BCLoss(actor, critic, action_spec=env.action_spec, action_weights=weights)
+
+
+def test_imports_after_a_td3loss_was_built():
+    # tensordict turns TD3Loss.out_keys into a property at the first TD3Loss(...): importing
+    # TD3BCLoss after that used to fail with "Value after * must be an iterable, not property".
+    code = (
+        "import torch; from torchrl.modules import Actor, ValueOperator; from torchrl.objectives import TD3Loss\n"
+        "from torchrl.data import Bounded\n"
+        "actor = Actor(torch.nn.Linear(3, 2), in_keys=['observation'])\n"
+        "class Q(torch.nn.Module):\n"
+        "    def forward(self, o, a): return torch.cat([o, a], -1).sum(-1, keepdim=True)\n"
+        "TD3Loss(actor, ValueOperator(Q(), in_keys=['observation', 'action']), action_spec=Bounded(-1, 1, (2,)))\n"
+        "from torchrl_rlingua.objectives import TD3BCLoss\n"
+        "assert TD3BCLoss.out_keys[-1] == 'loss_imitation'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -128,11 +128,15 @@ def test_hidden_sizes_reach_the_networks_and_the_diagnostics(tmp_path):
     label_error = load_repo_script("benchmarks/label_error.py")
     load_script().main(["--total-steps", "100", "--eval-interval", "100", "--eval-episodes", "1",
                         "--learning-starts", "50", "--batch-size", "16", "--out", str(tmp_path), "--no-progress",
-                        "--hidden", "64", "32"])
+                        "--hidden", "64", "32", "--actor-hidden", "48"])
     from torchrl_rlingua.envs import make_task_env
-    actor = label_error.load_actor(tmp_path, make_task_env("PandaReach"))  # fails on a size mismatch
-    widths = [p.shape[0] for name, p in actor.named_parameters() if name.endswith("weight")]
-    assert widths == [64, 32, 3]
+    actor, components = label_error.load_run(tmp_path, make_task_env("PandaReach"))  # fails on a size mismatch
+
+    def widths(module):
+        return [p.shape[-2] for name, p in module.named_parameters() if name.endswith("weight")]
+
+    assert widths(actor) == [48, 3]
+    assert widths(components["loss"].qvalue_network) == [64, 32, 1]
 
 
 def test_eval_average_is_evaluated_beside_the_live_actor_and_resumed(tmp_path):

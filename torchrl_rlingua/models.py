@@ -124,8 +124,11 @@ def observation_keys(env) -> list[str]:
 
 
 def make_td3_actor_critic(env, hidden: Sequence[int] = SB3_TD3_HIDDEN, *, precision: str = "fp32",
-                          normalizer: InputNormalizer | None = None) -> tuple[TensorDictModule, TensorDictModule]:
+                          normalizer: InputNormalizer | None = None,
+                          actor_hidden: Sequence[int] | None = None) -> tuple[TensorDictModule, TensorDictModule]:
     """Deterministic actor ``obs → action ∈ [-1, 1]^A`` and critic ``(obs, action) → state_action_value [1]``.
+
+    ``hidden``: hidden layer sizes of the critic, and of the actor unless ``actor_hidden`` is given.
 
     ``precision="bf16"``: hidden layers under bfloat16 autocast (see ``_CatMLP``); ~40% less
     time per TD3 update on CPUs with AMX/AVX512-BF16 (benchmarks/speed.py), slower on CPUs without.
@@ -140,7 +143,8 @@ def make_td3_actor_critic(env, hidden: Sequence[int] = SB3_TD3_HIDDEN, *, precis
         raise ValueError(f"the normalizer's in_keys {normalizer.in_keys} must be the networks' observations {keys}")
     action_dim = env.action_spec.shape[-1]
     norm = {"normalizer": normalizer, "n_normalized": len(keys)}
-    actor = TensorDictModule(_CatMLP(action_dim, hidden, squash=True, bf16=bf16, **norm), in_keys=keys,
+    actor_hidden = hidden if actor_hidden is None else actor_hidden
+    actor = TensorDictModule(_CatMLP(action_dim, actor_hidden, squash=True, bf16=bf16, **norm), in_keys=keys,
                              out_keys=["action"])
     critic = TensorDictModule(_CatMLP(1, hidden, squash=False, bf16=bf16, **norm), in_keys=[*keys, "action"],
                               out_keys=["state_action_value"])

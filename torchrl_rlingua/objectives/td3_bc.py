@@ -11,6 +11,13 @@ from torchrl.objectives import TD3Loss
 from .imitation import RELABELLED, action_mse, imitation_mse, original_goal_mask
 
 
+def _declared_out_keys(cls) -> list:
+    """``cls``'s class-level ``out_keys``. tensordict turns that list into a property (keeping the
+    list as ``_out_keys``) when the first instance is built, so read whichever is there."""
+    keys = cls.__dict__.get("out_keys")
+    return list(cls._out_keys if keys is None or isinstance(keys, property) else keys)
+
+
 class TD3BCLoss(TD3Loss):
     """TD3 with RLingua's imitation term (Chen et al. 2024, Algorithm 1).
 
@@ -76,7 +83,7 @@ class TD3BCLoss(TD3Loss):
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
-    out_keys = [*TD3Loss.out_keys, "loss_imitation"]
+    out_keys = [*_declared_out_keys(TD3Loss), "loss_imitation"]
 
     def __init__(self, actor_network, qvalue_network, *, action_spec=None, lambda_im: float = 1.0,
                  critic_uses_controller_data: bool = False, q_filter: bool = False, lambda_label: float = 0.0,
