@@ -1,4 +1,4 @@
-"""The diagnostics in benchmarks/ (bc_probe.py, label_error.py) on small real runs."""
+"""The diagnostics in benchmarks/ (bc_probe, label_error, target_actor_eval, action_swap) on small real runs."""
 import sys
 from pathlib import Path
 
@@ -79,3 +79,34 @@ def test_proportional_stack_variant_commands_width_errors(tmp_path):
     assert shipped(**state)[-1] == 0.2  # approaching object1: open at full force
     assert np.isclose(proportional(**state)[-1], 0.08 - 0.05)  # approaching: open to the fingers' limit
     np.testing.assert_allclose(proportional(**state)[:3], shipped(**state)[:3])  # the arm moves the same
+
+
+def test_action_swap_takes_the_chosen_dimensions_from_the_controller(tmp_path):
+    import pytest
+    from tensordict import TensorDict
+    from tensordict.nn import TensorDictModule
+    from torchrl_rlingua.controllers import ControllerModule
+
+    script = load_repo_script("benchmarks/action_swap.py")
+    actor = TensorDictModule(lambda obs: torch.zeros(*obs.shape[:-1], 4), in_keys=["observation"], out_keys=["action"])
+    commands = TensorDictModule(lambda obs: torch.arange(1.0, 5.0).expand(*obs.shape[:-1], 4),
+                                in_keys=["observation"], out_keys=["controller_action"])
+    controller = ControllerModule(commands, out_key="controller_action")
+    td = TensorDict(observation=torch.zeros(3))
+    assert script.ActionSwap(actor, controller, [])(td.clone())["action"].tolist() == [0, 0, 0, 0]
+    assert script.ActionSwap(actor, controller, [1, 3])(td.clone())["action"].tolist() == [0, 2, 0, 4]
+    assert script.parse_groups(["xy=0,1", "fingers=3"], 4) == {"xy": [0, 1], "fingers": [3]}
+    for bad in (["xy"], ["xy=0,9"], ["=1"], ["xy=a"]):
+        with pytest.raises(SystemExit, match="--groups"):
+            script.parse_groups(bad, 4)
+
+
+def test_action_swap_on_a_run_gives_the_controller_its_own_success(tmp_path):
+    load_repo_script("examples/train_rlingua.py").main(
+        ["--total-steps", "100", "--eval-interval", "100", "--eval-episodes", "1", "--learning-starts", "50",
+         "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--hidden", "32", "32"])
+    rates = load_repo_script("benchmarks/action_swap.py").swap_success(tmp_path, None, rounds=1, episodes=10)
+    assert list(rates) == ["policy", "controller xyz", "controller"]
+    # Reach's action is xyz only: handing xyz over is the controller alone, which solves Reach
+    assert rates["controller xyz"] == rates["controller"] >= 0.9
+    assert rates["policy"] < 0.5  # 100 steps of training
