@@ -1,6 +1,6 @@
 """Time the pieces of one RLingua/TD3 update in isolation (PandaReach, batch 256, [400, 300] MLPs).
 
-    python benchmarks/profile_update.py [--threads 1] [--precision bf16] [--cprofile]
+    python benchmarks/profile_update.py [--threads 1] [--precision bf16] [--cprofile] [--actor-hidden 512 512 512]
 
 Fills both HER buffers with 2 000 mixed-collector steps, then reports ms per call of: a full update
 (critic step every call, actor + target step every second), the two buffer samples with HER, the
@@ -39,13 +39,15 @@ def main(argv=None) -> None:
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--precision", choices=["fp32", "bf16"], default="fp32")
     p.add_argument("--cprofile", action="store_true")
+    p.add_argument("--actor-hidden", type=int, nargs="+", default=None,
+                   help="the actor's hidden sizes (default: the critics', 400 300)")
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
 
     task = "PandaReach"
     env = make_task_env(task, seed=0)
     controller = ControllerModule(load_task_controller(task), env.observation_layout, env.action_layout)
-    actor, critic = make_td3_actor_critic(env, precision=args.precision)
+    actor, critic = make_td3_actor_critic(env, precision=args.precision, actor_hidden=args.actor_hidden)
     store = GoalStore(10_000, 3)
     relabel = GoalRelabel(store, env.goal_reward_fn, env.goal_success_fn)
     llm_buffer, rl_buffer = (TensorDictReplayBuffer(storage=LazyTensorStorage(10_000), transform=relabel)
