@@ -9,6 +9,9 @@ could carry the policy to the controller's success on that data: R_LLM holds the
 actions on the states of *mixed* episodes (the controller acts on a fraction p of the steps), not
 whole demonstrations. ``--with-labels`` (runs trained with ``--lambda-label``) adds R_RL's policy
 steps with the controller's label as target: the DAgger-style data set, cloned with no critic.
+
+``--task T --demos N`` clones N whole episodes of the task's controller acting alone instead (no
+run needed): whether the controller can be cloned at all when the data cover every phase of it.
 """
 from __future__ import annotations
 
@@ -24,6 +27,8 @@ from torchrl_rlingua.envs import load_task_controller, make_task_env
 from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
 from torchrl_rlingua.models import SB3_TD3_HIDDEN, InputNormalizer, make_td3_actor_critic, observation_keys
 from torchrl_rlingua.objectives.imitation import action_mse
+
+DEMO_SEED = 123_456_789  # the demonstrations' episodes, apart from eval_round_seed's rounds
 
 
 def load_buffer(run: Path, name: str) -> TensorDictReplayBuffer:
@@ -77,9 +82,22 @@ def controller_actions(env, task: str, path: str, obs) -> torch.Tensor:
         return torch.cat([controller(chunk.clone())["action"] for chunk in obs.split(4096)])
 
 
+def controller_demos(env, task: str, episodes: int, keys: list):
+    """Observations ``[N]`` and actions ``[N, A]`` of ``episodes`` whole episodes of the task's
+    controller acting alone; seeded apart from every eval round."""
+    controller = ControllerModule(load_task_controller(task), env.observation_layout, env.action_layout)
+    env.set_seed(DEMO_SEED)
+    with torch.no_grad():
+        steps = torch.cat([env.rollout(10_000, controller, break_when_any_done=True) for _ in range(episodes)])
+    return steps.select(*keys), steps["action"]
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--run", required=True, help="a train_rlingua.py output folder with a checkpoint")
+    p.add_argument("--run", default=None, help="a train_rlingua.py output folder with a checkpoint")
+    p.add_argument("--task", default=None, help="with --demos and no --run: the task whose controller to clone")
+    p.add_argument("--demos", type=int, default=0, metavar="N",
+                   help="clone N whole episodes of the controller acting alone instead of the run's buffers")
     p.add_argument("--updates", type=int, default=4000)
     p.add_argument("--eval-every", type=int, default=1000)
     p.add_argument("--eval-episodes", type=int, default=50)
@@ -97,12 +115,17 @@ def main(argv=None) -> None:
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
 
-    run = Path(args.run)
-    config = json.loads((run / "config.json").read_text())
+    if args.run is None and not (args.task and args.demos):
+        p.error("give --run, or --task with --demos")
+    run = Path(args.run) if args.run else None
+    config = json.loads((run / "config.json").read_text()) if run else {"task": args.task}
     task = config["task"]
     env = make_task_env(task)
     keys = observation_keys(env)
-    obs, target = cloning_data(run, keys, args.with_labels)
+    if args.demos:
+        obs, target = controller_demos(env, task, args.demos, keys)
+    else:
+        obs, target = cloning_data(run, keys, args.with_labels)
     if args.relabel_with:
         target = controller_actions(env, task, args.relabel_with, obs)
     normalizer = None
@@ -116,7 +139,8 @@ def main(argv=None) -> None:
     if dim_weights is not None and dim_weights.shape != target.shape[-1:]:
         raise ValueError(f"--dim-weights needs {target.shape[-1]} values (one per action dimension), "
                          f"got {len(dim_weights)}")
-    print(f"{task}: {len(obs)} controller actions to clone from {run}")
+    source = f"{args.demos} controller episodes" if args.demos else run
+    print(f"{task}: {len(obs)} controller actions to clone from {source}")
     for update in range(args.updates + 1):
         if update % args.eval_every == 0:
             with torch.no_grad():

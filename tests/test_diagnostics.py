@@ -110,3 +110,17 @@ def test_action_swap_on_a_run_gives_the_controller_its_own_success(tmp_path):
     # Reach's action is xyz only: handing xyz over is the controller alone, which solves Reach
     assert rates["controller xyz"] == rates["controller"] >= 0.9
     assert rates["policy"] < 0.5  # 100 steps of training
+
+
+def test_demos_are_the_controllers_own_actions_on_its_own_states():
+    from torchrl_rlingua.envs import make_task_env
+    from torchrl_rlingua.models import observation_keys
+
+    probe = load_repo_script("benchmarks/bc_probe.py")
+    env = make_task_env("PandaReach")
+    obs, actions = probe.controller_demos(env, "PandaReach", 4, observation_keys(env))
+    assert len(obs) == len(actions) >= 4 and actions.shape[-1] == 3
+    relabelled = probe.controller_actions(env, "PandaReach", str(ROOT / "torchrl_rlingua/controllers/panda/reach.py"), obs)
+    torch.testing.assert_close(relabelled, actions)
+    again, _ = probe.controller_demos(env, "PandaReach", 4, observation_keys(env))
+    torch.testing.assert_close(again["observation"], obs["observation"])  # seeded: the same episodes
