@@ -12,6 +12,8 @@ steps with the controller's label as target: the DAgger-style data set, cloned w
 
 ``--task T --demos N`` clones N whole episodes of the task's controller acting alone instead (no
 run needed): whether the controller can be cloned at all when the data cover every phase of it.
+``--dagger-rounds K`` then adds, K times, the clone's own states labelled by the controller (DAgger,
+Ross et al. 2011), training ``--updates`` more after each.
 """
 from __future__ import annotations
 
@@ -21,6 +23,7 @@ from pathlib import Path
 
 import torch
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from torchrl_rlingua.controllers import ControllerModule
 from torchrl_rlingua.envs import load_task_controller, make_task_env
@@ -109,6 +112,10 @@ def main(argv=None) -> None:
                    help="replace every target by this controller's action on the stored state (it must be "
                         "stateless): how well would the clone fit another controller's labels on the same states")
     p.add_argument("--obs-norm", action="store_true", help="z-score the clone's inputs (statistics of the data set)")
+    p.add_argument("--dagger-rounds", type=int, default=0, metavar="K",
+                   help="then K DAgger rounds: roll out the clone, label its states with the controller, add "
+                        "them and train --updates more")
+    p.add_argument("--dagger-episodes", type=int, default=100, help="episodes of the clone per DAgger round")
     p.add_argument("--dim-weights", type=float, nargs="+", default=None,
                    help="weight of each action dimension in the cloning loss (default: all 1)")
     args = p.parse_args(argv)
@@ -141,14 +148,35 @@ def main(argv=None) -> None:
                          f"got {len(dim_weights)}")
     source = f"{args.demos} controller episodes" if args.demos else run
     print(f"{task}: {len(obs)} controller actions to clone from {source}")
-    for update in range(args.updates + 1):
-        if update % args.eval_every == 0:
+    fit(actor, optim, env, obs, target, args, dim_weights, first_update=0)
+    for k in range(args.dagger_rounds):
+        new_obs = policy_states(env, actor, args.dagger_episodes, seed=DEMO_SEED + 1 + k, keys=keys)
+        obs, target = torch.cat([obs, new_obs]), torch.cat([target, controller_actions(env, task, None, new_obs)])
+        print(f"DAgger round {k + 1}: {len(new_obs)} states of the clone labelled by the controller, {len(obs)} in all")
+        fit(actor, optim, env, obs, target, args, dim_weights, first_update=(k + 1) * args.updates)
+
+
+def policy_states(env, actor, episodes: int, seed: int, keys: list):
+    """The observations ``[N]`` of ``episodes`` deterministic episodes of ``actor``."""
+    env.set_seed(seed)
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        steps = torch.cat([env.rollout(10_000, actor, break_when_any_done=True) for _ in range(episodes)])
+    return steps.select(*keys)
+
+
+def fit(actor, optim, env, obs, target, args, dim_weights, first_update: int) -> None:
+    """``args.updates`` cloning updates on ``(obs, target)``, printing the fit and the eval success
+    every ``args.eval_every`` updates (counted from ``first_update``, so every eval has its own round)."""
+    for update in range(first_update, first_update + args.updates + 1):
+        if update % args.eval_every == 0 and (update > first_update or first_update == 0):
             with torch.no_grad():
                 pred = actor(obs.clone())["action"]
             seed = eval_round_seed(0, update // args.eval_every)
             success = evaluate_policy(env, actor, args.eval_episodes, seed=seed).success_rate
             print(f"updates {update:6d}  fit mse {action_mse(pred, target):.4f}  eval success {success:.2f}; "
                   + "; ".join(finger_report(pred, target)), flush=True)
+        if update == first_update + args.updates:
+            break
         idx = torch.randint(len(obs), (args.batch_size,))
         loss = action_mse(actor(obs[idx].clone())["action"], target[idx], dim_weights=dim_weights)
         optim.zero_grad()

@@ -124,3 +124,14 @@ def test_demos_are_the_controllers_own_actions_on_its_own_states():
     torch.testing.assert_close(relabelled, actions)
     again, _ = probe.controller_demos(env, "PandaReach", 4, observation_keys(env))
     torch.testing.assert_close(again["observation"], obs["observation"])  # seeded: the same episodes
+
+
+def test_dagger_rounds_add_the_clones_own_states(capsys):
+    probe = load_repo_script("benchmarks/bc_probe.py")
+    probe.main(["--task", "PandaReach", "--demos", "3", "--updates", "4", "--eval-every", "4", "--eval-episodes", "1",
+                "--dagger-rounds", "2", "--dagger-episodes", "2", "--hidden", "16"])
+    out = capsys.readouterr().out
+    sizes = [int(line.split(", ")[-1].split()[0]) for line in out.splitlines() if line.startswith("DAgger round")]
+    assert len(sizes) == 2 and sizes[0] < sizes[1]  # each round adds the clone's episodes
+    # evals at 0, 4, 8, 12 updates: one per stretch of training, none repeated at a round's start
+    assert [line.split()[1] for line in out.splitlines() if line.startswith("updates")] == ["0", "4", "8", "12"]
