@@ -45,6 +45,8 @@ class ActionSwap(TensorDictModuleBase):
         self.out_keys = ["action"]
 
     def forward(self, td):
+        if not self.dims:
+            return self.actor(td)
         self.controller(td)
         self.actor(td)
         action = td["action"].clone()

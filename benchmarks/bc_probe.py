@@ -89,10 +89,15 @@ def controller_demos(env, task: str, episodes: int, keys: list):
     """Observations ``[N]`` and actions ``[N, A]`` of ``episodes`` whole episodes of the task's
     controller acting alone; seeded apart from every eval round."""
     controller = ControllerModule(load_task_controller(task), env.observation_layout, env.action_layout)
-    env.set_seed(DEMO_SEED)
-    with torch.no_grad():
-        steps = torch.cat([env.rollout(10_000, controller, break_when_any_done=True) for _ in range(episodes)])
+    steps = rollout_steps(env, controller, episodes, seed=DEMO_SEED)
     return steps.select(*keys), steps["action"]
+
+
+def rollout_steps(env, policy, episodes: int, seed: int):
+    """The steps ``[N]`` of ``episodes`` deterministic episodes of ``policy``, from ``env.set_seed(seed)``."""
+    env.set_seed(seed)
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        return torch.cat([env.rollout(10_000, policy, break_when_any_done=True) for _ in range(episodes)])
 
 
 def main(argv=None) -> None:
@@ -150,18 +155,10 @@ def main(argv=None) -> None:
     print(f"{task}: {len(obs)} controller actions to clone from {source}")
     fit(actor, optim, env, obs, target, args, dim_weights, first_update=0)
     for k in range(args.dagger_rounds):
-        new_obs = policy_states(env, actor, args.dagger_episodes, seed=DEMO_SEED + 1 + k, keys=keys)
+        new_obs = rollout_steps(env, actor, args.dagger_episodes, seed=DEMO_SEED + 1 + k).select(*keys)
         obs, target = torch.cat([obs, new_obs]), torch.cat([target, controller_actions(env, task, None, new_obs)])
         print(f"DAgger round {k + 1}: {len(new_obs)} states of the clone labelled by the controller, {len(obs)} in all")
         fit(actor, optim, env, obs, target, args, dim_weights, first_update=(k + 1) * args.updates)
-
-
-def policy_states(env, actor, episodes: int, seed: int, keys: list):
-    """The observations ``[N]`` of ``episodes`` deterministic episodes of ``actor``."""
-    env.set_seed(seed)
-    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        steps = torch.cat([env.rollout(10_000, actor, break_when_any_done=True) for _ in range(episodes)])
-    return steps.select(*keys)
 
 
 def fit(actor, optim, env, obs, target, args, dim_weights, first_update: int) -> None:
