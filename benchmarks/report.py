@@ -8,6 +8,8 @@ a horizontal line; the unsmoothed mean dotted, since EMA lags on short curves) a
 and range over seeds; ">B" where a seed never got there within its budget B), final success, the
 mean of the last five evals (whether a level is held, not just touched: one 50-episode eval has a
 std of ~0.06 at 0.7 success), the best eval, and the ratio of RLingua's median steps to TD3's.
+With ``--windows 42500-60000 82500-200000``, a second table gives each seed's mean eval over each
+window of env steps (inclusive), seeds in order: whether a level is held over a stretch, per seed.
 """
 from __future__ import annotations
 
@@ -31,7 +33,9 @@ LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller;
           "rlingua-label5": "RLingua + controller labels on policy steps, --lambda-label 5 (ablation)",
           "rlingua-label5-norm": "RLingua + labels (--lambda-label 5) + --obs-norm (ablation)",
           "rlingua-label5-avg": "RLingua + labels (--lambda-label 5), averaged actor (--eval-average 0.001)",
-          "rlingua-label5-avg" + LIVE_ACTOR: "RLingua + labels (--lambda-label 5), live actor of the same runs"}
+          "rlingua-label5-avg" + LIVE_ACTOR: "RLingua + labels (--lambda-label 5), live actor of the same runs",
+          "rlingua-label5-avg-actor512": "RLingua + labels (--lambda-label 5), 512×3 actor, averaged actor",
+          "rlingua-label5-avg-actor512" + LIVE_ACTOR: "RLingua + labels (--lambda-label 5), 512×3 actor, live actor"}
 
 
 def read_curve(run: Path, column: str = "success") -> tuple[list[int], list[float]]:
@@ -152,6 +156,36 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
     return rows
 
 
+def parse_window(text: str) -> tuple[int, int]:
+    """``"42500-60000"`` -> ``(42500, 60000)``: a stretch of env steps, both ends included."""
+    try:
+        low, high = (int(x) for x in text.split("-"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"window {text!r} is not LOW-HIGH in env steps, e.g. 42500-60000") from None
+    if low > high:
+        raise argparse.ArgumentTypeError(f"window {text!r} starts after it ends")
+    return low, high
+
+
+def window_mean(curve: tuple[list[int], list[float]], low: int, high: int) -> float | None:
+    inside = [v for s, v in zip(*curve) if low <= s <= high]
+    return statistics.mean(inside) if inside else None
+
+
+def window_rows(task: str, runs: dict, windows: list[tuple[int, int]]) -> list[str]:
+    """One row per method: each seed's mean eval per window, "0.72/0.81/0.73" (seeds ascending; "–" no evals)."""
+    rows = []
+    for method, seeds in runs.items():
+        if method.startswith("controller"):
+            continue
+        cells = []
+        for low, high in windows:
+            means = [window_mean(seeds[seed], low, high) for seed in sorted(seeds)]
+            cells.append("/".join("–" if m is None else f"{m:.2f}" for m in means))
+        rows.append(f"| {task} | {LABELS.get(method, method)} | {' | '.join(cells)} | {len(seeds)} |")
+    return rows
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--results", default=str(ROOT / "benchmarks" / "results"))
@@ -162,6 +196,8 @@ def main(argv=None) -> None:
                    help="take only these methods from the --also folders (e.g. 'td3 controller': baselines from "
                         "an earlier sweep beside a rerun of the method)")
     p.add_argument("--tasks", nargs="*", default=None, help="only these tasks (default: every task found)")
+    p.add_argument("--windows", nargs="*", type=parse_window, default=[], metavar="LOW-HIGH",
+                   help="also tabulate each seed's mean eval over these stretches of env steps")
     args = p.parse_args(argv)
     results = Path(args.results)
     folders = [results, *map(Path, args.also)]
@@ -175,6 +211,8 @@ def main(argv=None) -> None:
     lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) "
              f"| mean of last {HELD_EVALS} evals (median) | best eval (median) | steps-to-0.8 ratio vs TD3 | seeds |",
              "|---|---|---|---|---|---|---|---|---|"]
+    window_lines = ["| task | method | " + " | ".join(f"mean eval {lo}–{hi}" for lo, hi in args.windows)
+                    + " | seeds |", "|---|---|" + "---|" * (len(args.windows) + 1)]
     found = {d.name for folder in folders for d in folder.iterdir() if d.is_dir()}
     tasks = sorted(found & set(args.tasks) if args.tasks else found)
     for task in tasks:
@@ -183,10 +221,15 @@ def main(argv=None) -> None:
             continue
         plot_task(task, runs, results / f"{task}.png")
         lines += table_rows(task, runs, results)
+        window_lines += window_rows(task, runs, args.windows)
     commands = sorted({(r / "command.txt").read_text().strip().replace(f"{ROOT}/", "")
                        for folder in folders for task in tasks for r in runs_of(folder, task)
                        if (r / "command.txt").exists()})
-    text = "\n".join(lines) + "\n\nCommands, one per run (the controller alone: `python benchmarks/sweep.py --methods " + \
+    text = "\n".join(lines) + "\n"
+    if args.windows:
+        text += "\nEach seed's mean eval per window of env steps (seeds in ascending order):\n\n" + \
+            "\n".join(window_lines) + "\n"
+    text += "\nCommands, one per run (the controller alone: `python benchmarks/sweep.py --methods " + \
         "controller`):\n\n" + "\n".join(f"    python {c}" for c in commands) + "\n"
     (results / "results.md").write_text(text)
     print(text)

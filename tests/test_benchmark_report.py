@@ -102,3 +102,24 @@ def test_sweep_leaves_a_stopped_run_unfinished(tmp_path):
     assert message.endswith("stopped at 100 steps") and not (out / "summary.json").exists()
     message = sweep.run_training("PandaReach", "rlingua", 0, 200, out, args)  # resumes and finishes
     assert "success" in message and json.loads((out / "summary.json").read_text())["frames"] == 200
+
+
+def test_windows_give_each_seeds_mean_eval_over_a_stretch_of_steps(tmp_path):
+    write_run(tmp_path / "T" / "rlingua-s0", [0.2, 0.4, 0.6, 0.8])  # steps 100..400
+    write_run(tmp_path / "T" / "rlingua-s1", [0.0, 1.0, 0.5, 0.9])
+    write_run(tmp_path / "T" / "controller-s0", [0.9])
+    report = load_report()
+    report.main(["--results", str(tmp_path), "--windows", "200-300", "350-400", "500-600"])
+    text = (tmp_path / "results.md").read_text()
+    window_table = text.split("per window of env steps")[1]
+    rows = [line.split(" | ") for line in window_table.splitlines() if line.startswith("| T |")]
+    assert len(rows) == 1  # the controller alone has no curve to average
+    assert rows[0][2:5] == ["0.50/0.75", "0.80/0.90", "–/–"]
+
+
+def test_a_malformed_window_is_refused_with_its_text(tmp_path, capsys):
+    write_run(tmp_path / "T" / "rlingua-s0", [0.2])
+    for bad in ("60000", "9-1"):
+        with pytest.raises(SystemExit):
+            load_report().main(["--results", str(tmp_path), "--windows", bad])
+        assert repr(bad) in capsys.readouterr().err
