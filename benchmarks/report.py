@@ -97,7 +97,7 @@ def plot_task(task: str, runs: dict, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    fig, ax = plt.subplots(figsize=(5.5, 3.8 + 0.17 * len(runs)))  # room for the legend below the axes
     for method, seeds in runs.items():
         if method.startswith("controller"):
             mean = statistics.mean(curve[1][0] for curve in seeds.values())
@@ -115,7 +115,7 @@ def plot_task(task: str, runs: dict, out: Path) -> None:
         ax.plot(steps, raw, color=line.get_color(), linewidth=0.8, alpha=0.5, linestyle=":")
     ax.set(title=task, xlabel="env steps", ylabel="eval success rate", ylim=(-0.02, 1.02))
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=7, frameon=False)  # never over a curve
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
