@@ -55,6 +55,8 @@ def parse_args(argv=None):
                    help="per-step decay of that probability (default: 0.99995 panda-gym, 0.999999 RLBench-like)")
     p.add_argument("--p-min", type=float, default=0.0,
                    help="floor on that probability (not in the paper: keeps controller data flowing)")
+    p.add_argument("--mix-episodes", action="store_true",
+                   help="draw the controller once per episode, not per step: it drives whole episodes (not in the paper)")
     p.add_argument("--lambda-im", type=float, default=1.0, help="weight of the imitation term")
     p.add_argument("--controller", default=None, help="controller .py file (default: the task's shipped one)")
     p.add_argument("--no-controller", action="store_true", help="plain TD3(+HER): p_llm = 0, lambda_im = 0")
@@ -156,7 +158,7 @@ def main(argv=None) -> dict:
         lambda: make_task_env(args.task, seed=args.seed), policy, controller, selector,
         frames_per_batch=args.frames_per_batch, total_frames=args.total_steps,
         llm_buffer=llm_buffer, rl_buffer=rl_buffer, goal_store=goal_store,
-        label_key="controller_action" if lambda_label > 0 else None,
+        label_key="controller_action" if lambda_label > 0 else None, per_episode=args.mix_episodes,
         exclude_keys=[k for key in BOOKKEEPING_KEYS for k in (key, ("next", key))],
     )
     collector.set_seed(args.seed)

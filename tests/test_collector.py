@@ -114,3 +114,29 @@ def test_multiprocess_collection_routes_correctly():
     assert abs(n_llm - 0.5 * 400 * 0.85) < 60  # p decays 0.5 → 0.34 over the run (per batch)
     assert llm[:]["from_controller"].all() and not rl[:]["from_controller"].any()
     assert collector.p == pytest.approx(0.5 * 0.999**400)
+
+
+def test_per_episode_mixing_gives_each_episode_one_actor():
+    collector, llm, rl, _, _ = build(0.5, total=1500, fpb=150, per_episode=True)
+    data = collect_all(collector)
+    episode = data["is_init"].squeeze(-1).long().cumsum(0)
+    flags = data["from_controller"].squeeze(-1)
+    per_episode = [flags[episode == e] for e in episode.unique()]
+    assert all(f.all() or not f.any() for f in per_episode)
+    shares = torch.stack([f.all() for f in per_episode]).float()
+    n = len(per_episode)
+    assert n > 20 and abs(shares.mean() - 0.5) < 4 * math.sqrt(0.25 / n), (n, shares.mean())
+    assert len(llm) == int(flags.sum()) and len(llm) + len(rl) == 1500
+
+
+def test_per_episode_mixing_without_an_init_tracker_names_it():
+    from torchrl_rlingua.collectors import ControllerMixer
+    from tensordict import TensorDict
+
+    env = make_reach(seed=0)
+    controller = ControllerModule(PANDA_CONTROLLERS["PandaReach"], env.observation_layout, env.action_layout)
+    mixer = ControllerMixer(controller, DecayingBernoulliSelector(0.5, 1.0), per_episode=True)
+    td = env.reset().exclude("is_init")
+    td["action"] = torch.zeros(4)
+    with pytest.raises(KeyError, match="InitTracker"):
+        mixer(td)

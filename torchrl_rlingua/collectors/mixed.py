@@ -49,6 +49,9 @@ class LLMMixedCollector(BaseCollector):
             ``"controller_ok"``), for imitation on the policy's own states (see
             :class:`ControllerMixer`); None: no labels.
         exclude_keys: entries not written to the buffers (they are still in the yielded batches).
+        per_episode: draw the controller once per episode instead of once per step, so it drives
+            whole episodes (see :class:`ControllerMixer`; not in the paper). The env must carry
+            an :class:`~torchrl.envs.InitTracker`.
         **collector_kwargs: passed to :class:`torchrl.collectors.Collector`.
     """
 
@@ -56,7 +59,7 @@ class LLMMixedCollector(BaseCollector):
                  selector: DecayingBernoulliSelector, *, frames_per_batch: int, total_frames: int = -1,
                  llm_buffer: ReplayBuffer, rl_buffer: ReplayBuffer, goal_store: GoalStore | None = None,
                  flag_key: str = "from_controller", label_key: str | None = None, exclude_keys: list | None = None,
-                 **collector_kwargs):
+                 per_episode: bool = False, **collector_kwargs):
         super().__init__()
         if "replay_buffer" in collector_kwargs:
             raise TypeError("LLMMixedCollector writes to llm_buffer and rl_buffer itself: don't pass replay_buffer")
@@ -65,7 +68,7 @@ class LLMMixedCollector(BaseCollector):
         self.controller, self.selector = controller, selector
         in_process = collector_kwargs.get("num_collectors") is None and collector_kwargs.get("backend", "direct") == "direct"
         self.mixer = ControllerMixer(controller, selector, flag_key=flag_key, advance_per_step=in_process,
-                                     label_key=label_key)
+                                     label_key=label_key, per_episode=per_episode)
         self.policy = TensorDictSequential(policy, self.mixer)
         self.router = TransitionRouter(llm_buffer, rl_buffer, flag_key=flag_key, goal_store=goal_store,
                                        exclude_keys=exclude_keys)

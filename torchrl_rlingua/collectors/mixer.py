@@ -18,6 +18,11 @@ class ControllerMixer(TensorDictModuleBase):
     exploration noise. Where the controller failed (``ok_key`` False) the policy's action stays.
     Under any other exploration type (evaluation, losses) the controller is never used.
 
+    With ``per_episode=True`` the draw is made once per episode instead (at the steps where
+    ``init_key`` is True, as :class:`torchrl.envs.InitTracker` writes it) and holds until the
+    episode ends, so the controller drives whole episodes along its own path (not in the RLingua
+    paper, which mixes per step). ``p`` still decays per env step.
+
     With ``label_key`` set, the controller also runs on the steps the policy takes, and its
     action is written as a label on every step (DAgger-style relabelling of the policy's own
     states; not in the RLingua paper): ``label_key f32[*B, A]`` and ``label_ok_key bool[*B, 1]``
@@ -37,18 +42,23 @@ class ControllerMixer(TensorDictModuleBase):
             advance the main-process selector per batch instead.
         label_key, label_ok_key: where to write the controller's action on every step (None:
             no labels, and the controller runs only where it acts).
+        per_episode: draw once per episode instead of once per step.
+        init_key: the ``bool[*B, 1]`` entry that marks an episode's first step (per-episode mode).
     """
 
     def __init__(self, controller: ControllerModule, selector: DecayingBernoulliSelector, *,
                  action_key: str = "action", flag_key: str = "from_controller", advance_per_step: bool = True,
-                 label_key: str | None = None, label_ok_key: str = "controller_ok"):
+                 label_key: str | None = None, label_ok_key: str = "controller_ok",
+                 per_episode: bool = False, init_key: str = "is_init"):
         super().__init__()
         self.controller = controller
         self.selector = selector
         self.action_key, self.flag_key = action_key, flag_key
         self.label_key, self.label_ok_key = label_key, label_ok_key
         self.advance_per_step = advance_per_step
-        self.in_keys = list(dict.fromkeys([action_key, *controller.in_keys]))
+        self.per_episode, self.init_key = per_episode, init_key
+        self._episode_draw: torch.Tensor | None = None  # per-episode mode: this episode's draw, bool[*B, 1]
+        self.in_keys = list(dict.fromkeys([action_key, *controller.in_keys] + ([init_key] if per_episode else [])))
         self.out_keys = [action_key, flag_key] + ([label_key, label_ok_key] if label_key else [])
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -57,7 +67,7 @@ class ControllerMixer(TensorDictModuleBase):
         if etype not in (ExplorationType.RANDOM, None):
             tensordict.set(self.flag_key, torch.zeros(*batch, 1, dtype=torch.bool, device=tensordict.device))
             return tensordict
-        use = self.selector.sample((*batch, 1), device=tensordict.device)
+        use = self._draw(tensordict)
         if use.any() or self.controller.stateful or self.label_key:
             out = self.controller(tensordict.select(*self.controller.in_keys, strict=False).copy())
             ok = out.get(self.controller.ok_key)
@@ -72,3 +82,18 @@ class ControllerMixer(TensorDictModuleBase):
         if self.advance_per_step:
             self.selector.step(batch.numel())
         return tensordict
+
+    def _draw(self, tensordict: TensorDictBase) -> torch.Tensor:
+        draw = self.selector.sample((*tensordict.batch_size, 1), device=tensordict.device)
+        if not self.per_episode:
+            return draw
+        starts = tensordict.get(self.init_key, None)
+        if starts is None:
+            raise KeyError(f"per-episode mixing needs {self.init_key!r} marking each episode's first step: "
+                           f"append torchrl.envs.InitTracker() to the env")
+        if self._episode_draw is None or self._episode_draw.shape != draw.shape:
+            # The first call (or a new batch shape): every env starts a fresh episode draw.
+            self._episode_draw = draw
+        else:
+            self._episode_draw = torch.where(starts.reshape(draw.shape), draw, self._episode_draw)
+        return self._episode_draw.clone()
