@@ -77,6 +77,20 @@ def test_p_min_keeps_the_controller_acting_after_the_decay(tmp_path):
     assert 0.12 < routed < 0.35
 
 
+def test_episode_mixing_runs_and_resumes(tmp_path):
+    train = load_script()
+    args = ["--total-steps", "400", "--eval-interval", "200", "--eval-episodes", "1", "--learning-starts", "50",
+            "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--mix-episodes", "--p-llm", "0.5",
+            "--p-min", "0.5"]
+    assert not train.main(args + ["--stop-after", "200"])["finished"]
+    summary = train.main(args + ["--resume"])
+    routed = summary["routed_llm"] + summary["routed_rl"]
+    assert summary["finished"] and routed + summary["pending"] == 400
+    # Controller episodes on Reach end in ~5 steps, the policy's early ones run 50: far fewer
+    # controller steps than the per-step share of 0.5.
+    assert 0 < summary["routed_llm"] < 0.3 * routed
+
+
 def test_obs_norm_statistics_are_checkpointed_and_resumed(tmp_path):
     from torchrl.checkpoint import Checkpoint
     from torchrl_rlingua.models import InputNormalizer
