@@ -55,6 +55,9 @@ def parse_args(argv=None):
                    help="per-step decay of that probability (default: 0.99995 panda-gym, 0.999999 RLBench-like)")
     p.add_argument("--p-min", type=float, default=0.0,
                    help="floor on that probability (not in the paper: keeps controller data flowing)")
+    p.add_argument("--warmup-steps", type=int, default=0,
+                   help="the controller alone acts for this many env steps first (demonstrations into R_LLM), "
+                        "then p starts at --p-llm (not in the paper)")
     p.add_argument("--mix-episodes", action="store_true",
                    help="draw the controller once per episode, not per step: it drives whole episodes (not in the paper)")
     p.add_argument("--lambda-im", type=float, default=1.0, help="weight of the imitation term")
@@ -130,7 +133,8 @@ def main(argv=None) -> dict:
                                   env.observation_layout, env.action_layout)
     p_llm, p_min, lambda_im, lambda_label = ((0.0, 0.0, 0.0, 0.0) if args.no_controller
                                              else (args.p_llm, args.p_min, args.lambda_im, args.lambda_label))
-    selector = DecayingBernoulliSelector(p_llm, args.lambda_annl, p_min=p_min)
+    selector = DecayingBernoulliSelector(p_llm, args.lambda_annl, p_min=p_min,
+                                         warmup_frames=0 if args.no_controller else args.warmup_steps)
 
     # Networks: deterministic actor with Gaussian exploration noise, twin critics.
     normalizer = InputNormalizer(observation_keys(env)) if args.obs_norm else None

@@ -34,7 +34,21 @@ def test_state_dict_round_trip():
     assert b.p == a.p and int(b.frames) == 12_345
 
 
-@pytest.mark.parametrize("kwargs", [dict(p0=1.5, decay=0.9), dict(p0=0.5, decay=0.0), dict(p0=0.2, decay=0.9, p_min=0.3)])
+def test_warmup_gives_the_controller_every_step_then_decays_from_p0():
+    sel = DecayingBernoulliSelector(0.25, 0.99, warmup_frames=100)
+    sel.step(99)
+    assert sel.p == 1.0 and bool(sel.sample((1000, 1)).all())
+    sel.step(1)
+    assert sel.p == pytest.approx(0.25)
+    sel.step(50)
+    assert sel.p == pytest.approx(0.25 * 0.99**50, rel=1e-9)
+    # Not state: a selector saved without a warm-up loads into one with it, and the reverse.
+    DecayingBernoulliSelector(0.25, 0.99).load_state_dict(sel.state_dict())
+    sel.load_state_dict(DecayingBernoulliSelector(0.25, 0.99).state_dict())
+
+
+@pytest.mark.parametrize("kwargs", [dict(p0=1.5, decay=0.9), dict(p0=0.5, decay=0.0), dict(p0=0.2, decay=0.9, p_min=0.3),
+                                    dict(p0=0.2, decay=0.9, warmup_frames=-1)])
 def test_bad_config_is_refused(kwargs):
     with pytest.raises(ValueError):
         DecayingBernoulliSelector(**kwargs)

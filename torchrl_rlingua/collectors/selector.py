@@ -8,6 +8,10 @@ from torch import nn
 class DecayingBernoulliSelector(nn.Module):
     """Probability of acting with the controller, decaying per env step: ``p = max(p_min, p0 · decay^frames)``.
 
+    With ``warmup_frames`` W > 0, ``p = 1`` for the first W env steps (the controller alone
+    collects demonstrations) and the decay counts from there: ``max(p_min, p0 · decay^(frames - W))``.
+    Not in the paper.
+
     The paper's annealing ``p ← λ_annl · p`` applied once per env step is exactly this closed form.
     The schedule lives in registered buffers, so it is part of ``state_dict()`` and travels with
     TorchRL's policy-weight synchronisation to multi-process collectors.
@@ -16,6 +20,8 @@ class DecayingBernoulliSelector(nn.Module):
         p0: initial probability (the paper's ``p_llm``: 0.25).
         decay: per-step factor (the paper's ``λ_annl``: 0.99995 on panda-gym, 0.999999 on RLBench).
         p_min: floor of the probability.
+        warmup_frames: env steps at the start with ``p = 1``. Plain configuration, not state: it
+            is not in ``state_dict()``, so checkpoints of selectors without it still load.
 
     Example:
         >>> sel = DecayingBernoulliSelector(0.25, 0.99995)
@@ -25,7 +31,7 @@ class DecayingBernoulliSelector(nn.Module):
         torch.bool
     """
 
-    def __init__(self, p0: float, decay: float, p_min: float = 0.0):
+    def __init__(self, p0: float, decay: float, p_min: float = 0.0, warmup_frames: int = 0):
         super().__init__()
         if not 0.0 <= p0 <= 1.0:
             raise ValueError(f"p0 must be in [0, 1], got {p0}")
@@ -33,6 +39,9 @@ class DecayingBernoulliSelector(nn.Module):
             raise ValueError(f"decay must be in (0, 1], got {decay}")
         if not 0.0 <= p_min <= p0:
             raise ValueError(f"p_min must be in [0, p0={p0}], got {p_min}")
+        if warmup_frames < 0:
+            raise ValueError(f"warmup_frames must be >= 0, got {warmup_frames}")
+        self.warmup_frames = int(warmup_frames)
         self.register_buffer("p0", torch.tensor(float(p0), dtype=torch.float64))
         self.register_buffer("decay", torch.tensor(float(decay), dtype=torch.float64))
         self.register_buffer("p_min", torch.tensor(float(p_min), dtype=torch.float64))
@@ -41,7 +50,10 @@ class DecayingBernoulliSelector(nn.Module):
     @property
     def p(self) -> float:
         """Current probability of using the controller."""
-        p = self.p0 * torch.pow(self.decay, self.frames.to(torch.float64))
+        decayed = self.frames - self.warmup_frames
+        if decayed < 0:
+            return 1.0
+        p = self.p0 * torch.pow(self.decay, decayed.to(torch.float64))
         return float(torch.maximum(p, self.p_min))
 
     def step(self, n_frames: int = 1) -> None:
@@ -59,4 +71,6 @@ class DecayingBernoulliSelector(nn.Module):
         return torch.rand(shape, device=device) < self.p
 
     def extra_repr(self) -> str:
-        return f"p0={float(self.p0)}, decay={float(self.decay)}, p_min={float(self.p_min)}, frames={int(self.frames)}, p={self.p:.4f}"
+        warmup = f", warmup_frames={self.warmup_frames}" if self.warmup_frames else ""
+        return (f"p0={float(self.p0)}, decay={float(self.decay)}, p_min={float(self.p_min)}{warmup}, "
+                f"frames={int(self.frames)}, p={self.p:.4f}")
