@@ -91,6 +91,16 @@ def test_episode_mixing_runs_and_resumes(tmp_path):
     assert 0 < summary["routed_llm"] < 0.3 * routed
 
 
+def test_warmup_steps_are_the_controllers_alone(tmp_path):
+    summary = load_script().main(["--total-steps", "300", "--eval-interval", "300", "--eval-episodes", "1",
+                                  "--learning-starts", "50", "--batch-size", "16", "--out", str(tmp_path),
+                                  "--no-progress", "--warmup-steps", "150", "--p-llm", "0"])
+    # Every step of the first 150 is the controller's (its Reach episodes end within the warm-up or
+    # continue under the policy, flagged per step), none after.
+    assert summary["routed_llm"] == 150
+    assert summary["routed_rl"] + summary["pending"] == 150
+
+
 def test_obs_norm_statistics_are_checkpointed_and_resumed(tmp_path):
     from torchrl.checkpoint import Checkpoint
     from torchrl_rlingua.models import InputNormalizer
