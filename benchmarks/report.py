@@ -10,17 +10,21 @@ mean of the last five evals (whether a level is held, not just touched: one 50-e
 std of ~0.06 at 0.7 success), the best eval, and the ratio of RLingua's median steps to TD3's.
 With ``--windows 42500-60000 82500-200000``, a second table gives each seed's mean eval over each
 window of env steps (inclusive), seeds in order: whether a level is held over a stretch, per seed.
+``--include-stopped`` also reports runs stopped by ``--stop-after`` (no ``summary.json``), from the
+evals in their ``progress.json`` up to their last checkpoint; their label ends in "(stopped)".
 """
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import statistics
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 HELD_EVALS = 5  # evals averaged for the "held" column
 LIVE_ACTOR = " (live actor)"  # method suffix for the live actor's evals of --eval-average runs
+STOPPED = " (stopped)"  # label suffix of runs stopped by --stop-after
 LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller; +HER on goal tasks)", "controller": "controller alone",
           "rlingua+critic_ctrl": "RLingua, critic also on R_LLM (ablation)",
           "rlingua-qfilter": "RLingua + Q-filter on the imitation term (ablation)",
@@ -35,18 +39,37 @@ LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller;
           "rlingua-label5-avg": "RLingua + labels (--lambda-label 5), averaged actor (--eval-average 0.001)",
           "rlingua-label5-avg" + LIVE_ACTOR: "RLingua + labels (--lambda-label 5), live actor of the same runs",
           "rlingua-label5-avg-actor512": "RLingua + labels (--lambda-label 5), 512×3 actor, averaged actor",
-          "rlingua-label5-avg-actor512" + LIVE_ACTOR: "RLingua + labels (--lambda-label 5), 512×3 actor, live actor"}
+          "rlingua-label5-avg-actor512" + LIVE_ACTOR: "RLingua + labels (--lambda-label 5), 512×3 actor, live actor",
+          "rlingua-ep50-im5-actor512": "RLingua, whole controller episodes (--mix-episodes, p 0.5), λ_IM 5, 512×3 actor",
+          "rlingua-ep50-im5-critic-actor512": "the same, critic also on R_LLM",
+          "rlingua-step50-im5-actor512": "RLingua, per-step mixing at p 0.5, λ_IM 5, 512×3 actor",
+          "rlingua-warm50k-ep50-im5-actor512": "50 000 controller-only steps (--warmup-steps), then whole episodes at p 0.5"}
+
+
+def label(method: str) -> str:
+    """The table and legend text of a method key (with its live-actor and stopped suffixes)."""
+    stopped = STOPPED in method
+    key = method.replace(STOPPED, "")
+    base = key.removesuffix(LIVE_ACTOR)
+    text = LABELS.get(key) or LABELS.get(base, base) + key[len(base):]
+    return text + (STOPPED if stopped else "")
+
+
+def eval_rows(run: Path) -> list[dict]:
+    """A run's evals: ``eval.csv`` of a finished run, else the ``progress.json`` of its last checkpoint."""
+    if (run / "eval.csv").exists():
+        with open(run / "eval.csv") as f:
+            return list(csv.DictReader(f))
+    return json.loads((run / "progress.json").read_text())["evals"]
 
 
 def read_curve(run: Path, column: str = "success") -> tuple[list[int], list[float]]:
-    with open(run / "eval.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = eval_rows(run)
     return [int(r["step"]) for r in rows], [float(r[column]) for r in rows]
 
 
 def has_live_actor_column(run: Path) -> bool:
-    with open(run / "eval.csv") as f:
-        return "success_online" in next(csv.reader(f))
+    return "success_online" in eval_rows(run)[0]
 
 
 def ema(values: list[float], smoothing: float = 0.95) -> list[float]:
@@ -63,14 +86,19 @@ def steps_to(steps: list[int], success: list[float], threshold: float) -> int | 
     return next((s for s, v in zip(steps, success) if v >= threshold), None)
 
 
-def finished_runs(results: Path, task: str | None = None) -> list[Path]:
-    return [r for r in sorted(results.glob(f"{task or '*'}/*")) if (r / "summary.json").exists()]
+def finished_runs(results: Path, task: str | None = None, include_stopped: bool = False) -> list[Path]:
+    def wanted(run: Path) -> bool:
+        return (run / "summary.json").exists() or (include_stopped and (run / "progress.json").exists()
+                                                    and bool(eval_rows(run)))
+    return [r for r in sorted(results.glob(f"{task or '*'}/*")) if wanted(r)]
 
 
 def collect(task_runs: list[Path]) -> dict[str, dict[int, tuple[list[int], list[float]]]]:
     runs: dict[str, dict] = {}
     for run in task_runs:
         method, seed = run.name.rsplit("-s", 1)
+        if not (run / "summary.json").exists():
+            method += STOPPED
         if int(seed) in runs.get(method, {}):
             raise ValueError(f"{run}: {method} seed {seed} is in more than one results folder")
         runs.setdefault(method, {})[int(seed)] = read_curve(run)
@@ -101,7 +129,7 @@ def plot_task(task: str, runs: dict, out: Path) -> None:
     for method, seeds in runs.items():
         if method.startswith("controller"):
             mean = statistics.mean(curve[1][0] for curve in seeds.values())
-            ax.axhline(mean, color="k", linestyle="--", label=f"{LABELS.get(method, method)} ({mean:.2f})")
+            ax.axhline(mean, color="k", linestyle="--", label=f"{label(method)} ({mean:.2f})")
             continue
         length = min(len(s) for s, _ in seeds.values())
         steps = list(seeds.values())[0][0][:length]
@@ -109,7 +137,7 @@ def plot_task(task: str, runs: dict, out: Path) -> None:
         mean = [statistics.mean(col) for col in zip(*smoothed)]
         low = [min(col) for col in zip(*smoothed)]
         high = [max(col) for col in zip(*smoothed)]
-        line, = ax.plot(steps, mean, label=f"{LABELS.get(method, method)} ({len(seeds)} seeds)")
+        line, = ax.plot(steps, mean, label=f"{label(method)} ({len(seeds)} seeds)")
         ax.fill_between(steps, low, high, alpha=0.2, color=line.get_color())
         raw = [statistics.mean(col) for col in zip(*(v[:length] for _, v in seeds.values()))]
         ax.plot(steps, raw, color=line.get_color(), linewidth=0.8, alpha=0.5, linestyle=":")
@@ -126,7 +154,7 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
     for method, seeds in runs.items():
         if method.startswith("controller"):
             values = [c[1][0] for c in seeds.values()]
-            rows.append(f"| {task} | {LABELS.get(method, method)} | – | – | {statistics.median(values):.2f} | – | – | – "
+            rows.append(f"| {task} | {label(method)} | – | – | {statistics.median(values):.2f} | – | – | – "
                         f"| {len(values)} |")
             continue
         budgets = [s[-1] for s, _ in seeds.values()]
@@ -138,7 +166,7 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
         final = statistics.median(v[-1] for _, v in seeds.values())
         held = statistics.median(statistics.mean(v[-HELD_EVALS:]) for _, v in seeds.values())
         best = statistics.median(max(v) for _, v in seeds.values())
-        rows.append(f"| {task} | {LABELS.get(method, method)} | {cells[0]} | {cells[1]} | {final:.2f} | {held:.2f} "
+        rows.append(f"| {task} | {label(method)} | {cells[0]} | {cells[1]} | {final:.2f} | {held:.2f} "
                     f"| {best:.2f} "
                     f"| RATIO[{method}] | {len(seeds)} |")
     for i, row in enumerate(rows):
@@ -182,7 +210,7 @@ def window_rows(task: str, runs: dict, windows: list[tuple[int, int]]) -> list[s
         for low, high in windows:
             means = [window_mean(seeds[seed], low, high) for seed in sorted(seeds)]
             cells.append("/".join("–" if m is None else f"{m:.2f}" for m in means))
-        rows.append(f"| {task} | {LABELS.get(method, method)} | {' | '.join(cells)} | {len(seeds)} |")
+        rows.append(f"| {task} | {label(method)} | {' | '.join(cells)} | {len(seeds)} |")
     return rows
 
 
@@ -198,12 +226,14 @@ def main(argv=None) -> None:
     p.add_argument("--tasks", nargs="*", default=None, help="only these tasks (default: every task found)")
     p.add_argument("--windows", nargs="*", type=parse_window, default=[], metavar="LOW-HIGH",
                    help="also tabulate each seed's mean eval over these stretches of env steps")
+    p.add_argument("--include-stopped", action="store_true",
+                   help="also runs stopped by --stop-after, up to their last checkpoint (labelled '(stopped)')")
     args = p.parse_args(argv)
     results = Path(args.results)
     folders = [results, *map(Path, args.also)]
 
     def runs_of(folder: Path, task: str | None = None) -> list[Path]:
-        runs = finished_runs(folder, task)
+        runs = finished_runs(folder, task, include_stopped=args.include_stopped)
         if folder == results or args.also_methods is None:
             return runs
         return [r for r in runs if r.name.rsplit("-s", 1)[0] in args.also_methods]

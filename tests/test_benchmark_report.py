@@ -123,3 +123,23 @@ def test_a_malformed_window_is_refused_with_its_text(tmp_path, capsys):
         with pytest.raises(SystemExit):
             load_report().main(["--results", str(tmp_path), "--windows", bad])
         assert repr(bad) in capsys.readouterr().err
+
+
+def test_stopped_runs_join_only_when_asked_from_their_last_checkpoint(tmp_path):
+    write_run(tmp_path / "T" / "rlingua-s0", [0.2, 0.9])
+    stopped = tmp_path / "T" / "rlingua-ep50-im5-actor512-s0"
+    stopped.mkdir()
+    evals = [{"step": 100, "success": 0.1, "success_online": 0.0}, {"step": 200, "success": 0.3, "success_online": 0.2}]
+    (stopped / "progress.json").write_text(json.dumps({"updates": 10, "evals": evals}))
+    report = load_report()
+
+    def rows(argv):
+        report.main(["--results", str(tmp_path), *argv])
+        return {line.split(" | ")[1]: line.split(" | ") for line in (tmp_path / "results.md").read_text().splitlines()
+                if line.startswith("| T |")}
+
+    assert len(rows([])) == 1
+    included = rows(["--include-stopped"])
+    averaged = included[report.LABELS["rlingua-ep50-im5-actor512"] + report.STOPPED]
+    live = included[report.LABELS["rlingua-ep50-im5-actor512"] + report.LIVE_ACTOR + report.STOPPED]
+    assert averaged[2] == ">200" and averaged[4] == "0.30" and live[4] == "0.20"
