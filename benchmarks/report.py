@@ -43,7 +43,8 @@ LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller;
           "rlingua-ep50-im5-actor512": "RLingua, whole controller episodes (--mix-episodes, p 0.5), λ_IM 5, 512×3 actor",
           "rlingua-ep50-im5-critic-actor512": "the same, critic also on R_LLM",
           "rlingua-step50-im5-actor512": "RLingua, per-step mixing at p 0.5, λ_IM 5, 512×3 actor",
-          "rlingua-warm50k-ep50-im5-actor512": "50 000 controller-only steps (--warmup-steps), then whole episodes at p 0.5"}
+          "rlingua-warm50k-ep50-im5-actor512": "50 000 controller-only steps (--warmup-steps), then whole episodes at p 0.5",
+          "rlingua-warm50k-ep50-im50-actor512": "the same warm-up and mixing, λ_IM 50"}
 
 
 def label(method: str) -> str:
