@@ -64,13 +64,8 @@ def eval_rows(run: Path) -> list[dict]:
     return json.loads((run / "progress.json").read_text())["evals"]
 
 
-def read_curve(run: Path, column: str = "success") -> tuple[list[int], list[float]]:
-    rows = eval_rows(run)
+def curve_of(rows: list[dict], column: str = "success") -> tuple[list[int], list[float]]:
     return [int(r["step"]) for r in rows], [float(r[column]) for r in rows]
-
-
-def has_live_actor_column(run: Path) -> bool:
-    return "success_online" in eval_rows(run)[0]
 
 
 def ema(values: list[float], smoothing: float = 0.95) -> list[float]:
@@ -87,7 +82,8 @@ def steps_to(steps: list[int], success: list[float], threshold: float) -> int | 
     return next((s for s, v in zip(steps, success) if v >= threshold), None)
 
 
-def finished_runs(results: Path, task: str | None = None, include_stopped: bool = False) -> list[Path]:
+def reported_runs(results: Path, task: str | None = None, include_stopped: bool = False) -> list[Path]:
+    """Finished runs (a ``summary.json``), and with ``include_stopped`` runs with a checkpointed eval."""
     def wanted(run: Path) -> bool:
         return (run / "summary.json").exists() or (include_stopped and (run / "progress.json").exists()
                                                     and bool(eval_rows(run)))
@@ -102,9 +98,10 @@ def collect(task_runs: list[Path]) -> dict[str, dict[int, tuple[list[int], list[
             method += STOPPED
         if int(seed) in runs.get(method, {}):
             raise ValueError(f"{run}: {method} seed {seed} is in more than one results folder")
-        runs.setdefault(method, {})[int(seed)] = read_curve(run)
-        if has_live_actor_column(run):  # --eval-average: the averaged actor's row, then the live one's
-            runs.setdefault(method + LIVE_ACTOR, {})[int(seed)] = read_curve(run, "success_online")
+        rows = eval_rows(run)
+        runs.setdefault(method, {})[int(seed)] = curve_of(rows)
+        if "success_online" in rows[0]:  # --eval-average: the averaged actor's row, then the live one's
+            runs.setdefault(method + LIVE_ACTOR, {})[int(seed)] = curve_of(rows, "success_online")
     return runs
 
 
@@ -234,7 +231,7 @@ def main(argv=None) -> None:
     folders = [results, *map(Path, args.also)]
 
     def runs_of(folder: Path, task: str | None = None) -> list[Path]:
-        runs = finished_runs(folder, task, include_stopped=args.include_stopped)
+        runs = reported_runs(folder, task, include_stopped=args.include_stopped)
         if folder == results or args.also_methods is None:
             return runs
         return [r for r in runs if r.name.rsplit("-s", 1)[0] in args.also_methods]

@@ -131,7 +131,6 @@ def test_per_episode_mixing_gives_each_episode_one_actor():
 
 def test_per_episode_mixing_without_an_init_tracker_names_it():
     from torchrl_rlingua.collectors import ControllerMixer
-    from tensordict import TensorDict
 
     env = make_reach(seed=0)
     controller = ControllerModule(PANDA_CONTROLLERS["PandaReach"], env.observation_layout, env.action_layout)
