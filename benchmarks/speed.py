@@ -22,6 +22,8 @@ import sys
 import time
 from pathlib import Path
 
+from sweep import this_checkout_first  # benchmarks/ is on sys.path when run as a script
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -176,7 +178,7 @@ def collection(steps: int, extra: list[str], rounds: int = 3) -> dict:
 
 def in_subprocess(which: str, steps: int, extra: list[str]):
     cmd = [sys.executable, __file__, "--child", which, "--steps", str(steps), "--", *extra]
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=this_checkout_first())
     if proc.returncode != 0:
         raise RuntimeError(f"{which} failed:\n{proc.stderr[-3000:]}")
     return json.loads(proc.stdout.strip().splitlines()[-1])

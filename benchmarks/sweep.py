@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import subprocess
 import sys
 import time
@@ -21,6 +22,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("rlingua", "td3", "controller")
+
+
+def this_checkout_first() -> dict:
+    """The environment for child runs: this checkout's ``torchrl_rlingua`` before any installed copy."""
+    paths = [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(paths)}
 
 
 def run_training(task: str, method: str, seed: int, steps: int, out: Path, extra: list[str]) -> str:
@@ -36,7 +43,8 @@ def run_training(task: str, method: str, seed: int, steps: int, out: Path, extra
     (out / "command.txt").write_text(" ".join(cmd[1:]) + "\n")
     started = time.time()
     with open(out / "log.txt", "a") as log:
-        proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=log, text=True, cwd=ROOT)
+        proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=log, text=True, cwd=ROOT,
+                              env=this_checkout_first())
     if proc.returncode != 0:
         return f"{out}: FAILED (exit {proc.returncode}, see {out / 'log.txt'})"
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
