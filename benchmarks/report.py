@@ -4,7 +4,7 @@
 
 Per task: ``<task>.png`` in the paper's style (success vs env steps; mean over seeds after an
 exponential moving average with smoothing 0.95, min–max band across seeds, the controller alone as
-a horizontal line; the unsmoothed mean dotted, since EMA lags on short curves) and rows of ``results.md``: env steps to 0.8 and to 0.9 eval success (median
+a horizontal line; the unsmoothed mean dotted, since EMA lags on short curves) and rows of ``results.md``: env steps to 0.8 and to 0.9 eval success (``--thresholds``; median
 and range over seeds; ">B" where a seed never got there within its budget B), final success, the
 mean of the last five evals (whether a level is held, not just touched: one 50-episode eval has a
 std of ~0.06 at 0.7 success), the best eval, and the ratio of RLingua's median steps to TD3's.
@@ -147,24 +147,26 @@ def plot_task(task: str, runs: dict, out: Path) -> None:
     plt.close(fig)
 
 
-def table_rows(task: str, runs: dict, results: Path) -> list[str]:
+def table_rows(task: str, runs: dict, results: Path, thresholds=(0.8, 0.9)) -> list[str]:
+    """One row per method: steps to each threshold, final / held / best success, ratio vs TD3 at the first."""
     rows, medians = [], {}
+    dashes = " | ".join("–" for _ in thresholds)
     for method, seeds in runs.items():
         if method.startswith("controller"):
             values = [c[1][0] for c in seeds.values()]
-            rows.append(f"| {task} | {label(method)} | – | – | {statistics.median(values):.2f} | – | – | – "
+            rows.append(f"| {task} | {label(method)} | {dashes} | {statistics.median(values):.2f} | – | – | – "
                         f"| {len(values)} |")
             continue
         budgets = [s[-1] for s, _ in seeds.values()]
         cells = []
-        for threshold in (0.8, 0.9):
+        for threshold in thresholds:
             text, med = fmt_steps([steps_to(s, v, threshold) for s, v in seeds.values()], budgets)
             cells.append(text)
             medians[(method, threshold)] = med
         final = statistics.median(v[-1] for _, v in seeds.values())
         held = statistics.median(statistics.mean(v[-HELD_EVALS:]) for _, v in seeds.values())
         best = statistics.median(max(v) for _, v in seeds.values())
-        rows.append(f"| {task} | {label(method)} | {cells[0]} | {cells[1]} | {final:.2f} | {held:.2f} "
+        rows.append(f"| {task} | {label(method)} | {' | '.join(cells)} | {final:.2f} | {held:.2f} "
                     f"| {best:.2f} "
                     f"| RATIO[{method}] | {len(seeds)} |")
     for i, row in enumerate(rows):
@@ -172,12 +174,12 @@ def table_rows(task: str, runs: dict, results: Path) -> list[str]:
             method = row.split("RATIO[")[1].split("]")[0]  # method names may hold spaces
             ratio = "–"
             if method != "td3":
-                ours, theirs = medians.get((method, 0.8)), medians.get(("td3", 0.8))
+                ours, theirs = medians.get((method, thresholds[0])), medians.get(("td3", thresholds[0]))
                 budget = max(s[-1] for s, _ in runs.get("td3", {0: ([0], [0])}).values())
                 if ours is not None and theirs:
                     ratio = f"{ours / theirs:.2f}"
                 elif ours is not None and "td3" in runs:
-                    ratio = f"< {ours / budget:.2f} (TD3 never reached 0.8)"
+                    ratio = f"< {ours / budget:.2f} (TD3 never reached {thresholds[0]})"
             rows[i] = row.replace(f"RATIO[{method}]", ratio)
     return rows
 
@@ -224,6 +226,8 @@ def main(argv=None) -> None:
     p.add_argument("--tasks", nargs="*", default=None, help="only these tasks (default: every task found)")
     p.add_argument("--windows", nargs="*", type=parse_window, default=[], metavar="LOW-HIGH",
                    help="also tabulate each seed's mean eval over these stretches of env steps")
+    p.add_argument("--thresholds", nargs="+", type=float, default=[0.8, 0.9], metavar="SUCCESS",
+                   help="eval success levels for the steps-to columns; the TD3 ratio uses the first")
     p.add_argument("--include-stopped", action="store_true",
                    help="also runs stopped by --stop-after, up to their last checkpoint (labelled '(stopped)')")
     args = p.parse_args(argv)
@@ -236,9 +240,11 @@ def main(argv=None) -> None:
             return runs
         return [r for r in runs if r.name.rsplit("-s", 1)[0] in args.also_methods]
 
-    lines = ["| task | method | steps to 0.8 | steps to 0.9 | final success (median) "
-             f"| mean of last {HELD_EVALS} evals (median) | best eval (median) | steps-to-0.8 ratio vs TD3 | seeds |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    steps_to_cells = " | ".join(f"steps to {t}" for t in args.thresholds)
+    lines = [f"| task | method | {steps_to_cells} | final success (median) "
+             f"| mean of last {HELD_EVALS} evals (median) | best eval (median) "
+             f"| steps-to-{args.thresholds[0]} ratio vs TD3 | seeds |",
+             "|---|---|" + "---|" * (len(args.thresholds) + 5)]
     window_lines = ["| task | method | " + " | ".join(f"mean eval {lo}–{hi}" for lo, hi in args.windows)
                     + " | seeds |", "|---|---|" + "---|" * (len(args.windows) + 1)]
     found = {d.name for folder in folders for d in folder.iterdir() if d.is_dir()}
@@ -248,7 +254,7 @@ def main(argv=None) -> None:
         if not runs:
             continue
         plot_task(task, runs, results / f"{task}.png")
-        lines += table_rows(task, runs, results)
+        lines += table_rows(task, runs, results, args.thresholds)
         window_lines += window_rows(task, runs, args.windows)
     commands = sorted({(r / "command.txt").read_text().strip().replace(f"{ROOT}/", "")
                        for folder in folders for task in tasks for r in runs_of(folder, task)

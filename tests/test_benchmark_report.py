@@ -38,6 +38,18 @@ def test_rows_merge_folders_and_give_steps_to_threshold_and_ratio(tmp_path):
     assert (ablation / "T.png").exists() and not (base / "T.png").exists()
 
 
+def test_thresholds_choose_the_steps_to_columns_and_the_ratios_level(tmp_path):
+    write_run(tmp_path / "T" / "td3-s0", [0.1, 0.3, 0.6, 0.7])      # 0.6 at 300, never 0.8
+    write_run(tmp_path / "T" / "rlingua-s0", [0.2, 0.65, 0.7, 0.9])  # 0.6 at 200
+    report = load_report()
+    report.main(["--results", str(tmp_path), "--thresholds", "0.6"])
+    lines = (tmp_path / "results.md").read_text().splitlines()
+    assert "| steps to 0.6 | final success" in lines[0] and "steps-to-0.6 ratio" in lines[0]
+    assert lines[1].count("---") == len(lines[0].split(" | "))  # the separator matches the header
+    rlingua = next(line for line in lines if line.startswith(f"| T | {report.LABELS['rlingua']} |")).split(" | ")
+    assert rlingua[2] == "200 [200, 200]" and rlingua[3] == "0.90" and rlingua[6] == f"{200 / 300:.2f}"
+
+
 def test_a_seed_in_two_folders_is_refused(tmp_path):
     write_run(tmp_path / "a" / "T" / "td3-s0", [0.1])
     write_run(tmp_path / "b" / "T" / "td3-s0", [0.2])
