@@ -4,9 +4,10 @@
 
 Per task: ``<task>.png`` in the paper's style (success vs env steps; mean over seeds after an
 exponential moving average with smoothing 0.95, min–max band across seeds, the controller alone as
-a horizontal line; the unsmoothed mean dotted, since EMA lags on short curves) and rows of ``results.md``: env steps to 0.8 and to 0.9 eval success (``--thresholds``; median
-and range over seeds; ">B" where a seed never got there within its budget B), final success, the
-mean of the last five evals (whether a level is held, not just touched: one 50-episode eval has a
+a horizontal line; the unsmoothed mean dotted, since EMA lags on short curves) and rows of
+``results.md``: env steps to 0.8 and to 0.9 eval success (or ``--thresholds``; median and range
+over seeds; ">B" where a seed never got there within its budget B), final success, the mean of the
+last five evals (whether a level is held, not just touched: one 50-episode eval has a
 std of ~0.06 at 0.7 success), the best eval, and the ratio of RLingua's median steps to TD3's.
 With ``--windows 42500-60000 82500-200000``, a second table gives each seed's mean eval over each
 window of env steps (inclusive), seeds in order: whether a level is held over a stretch, per seed.
@@ -147,7 +148,7 @@ def plot_task(task: str, runs: dict, out: Path) -> None:
     plt.close(fig)
 
 
-def table_rows(task: str, runs: dict, results: Path, thresholds=(0.8, 0.9)) -> list[str]:
+def table_rows(task: str, runs: dict, thresholds=(0.8, 0.9)) -> list[str]:
     """One row per method: steps to each threshold, final / held / best success, ratio vs TD3 at the first."""
     rows, medians = [], {}
     dashes = " | ".join("–" for _ in thresholds)
@@ -254,7 +255,7 @@ def main(argv=None) -> None:
         if not runs:
             continue
         plot_task(task, runs, results / f"{task}.png")
-        lines += table_rows(task, runs, results, args.thresholds)
+        lines += table_rows(task, runs, args.thresholds)
         window_lines += window_rows(task, runs, args.windows)
     commands = sorted({(r / "command.txt").read_text().strip().replace(f"{ROOT}/", "")
                        for folder in folders for task in tasks for r in runs_of(folder, task)
