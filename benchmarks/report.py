@@ -31,6 +31,7 @@ LABELS = {"rlingua": "RLingua (TD3 + controller)", "td3": "TD3 (--no-controller;
           "rlingua-qfilter": "RLingua + Q-filter on the imitation term (ablation)",
           "rlingua-bf16": "RLingua, --precision bf16", "rlingua-utd0.5": "RLingua, --utd 0.5",
           "rlingua-bf16-utd0.5": "RLingua, --precision bf16 --utd 0.5", "rlingua-batch128": "RLingua, --batch-size 128",
+          "rlingua-utd0.5-batch128": "RLingua, --utd 0.5 --batch-size 128",
           "rlingua-im5": "RLingua, --lambda-im 5 (ablation)", "rlingua-pmin0.1": "RLingua, --p-min 0.1 (ablation)",
           "rlingua-pmin0.1-utd2": "RLingua, --p-min 0.1 --utd 2 (ablation)",
           "rlingua+critic_ctrl-pmin0.1": "RLingua, --p-min 0.1, critic also on R_LLM (ablation)",

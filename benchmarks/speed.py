@@ -176,6 +176,22 @@ def collection(steps: int, extra: list[str], rounds: int = 3) -> dict:
     return out
 
 
+def cpu_description() -> dict:
+    """What the figures were measured on: the hosts behind this machine change (AMX Xeon, AVX2 EPYC)."""
+    import platform
+
+    import torch
+
+    from torchrl_rlingua.models import cpu_has_native_bf16
+
+    info = Path("/proc/cpuinfo")
+    lines = info.read_text().splitlines() if info.exists() else []
+    model = next((line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")),
+                 platform.processor())
+    return {"model": model, "capability": torch.backends.cpu.get_cpu_capability(),
+            "native_bf16": cpu_has_native_bf16(), "threads": torch.get_num_threads()}
+
+
 def in_subprocess(which: str, steps: int, extra: list[str]):
     cmd = [sys.executable, __file__, "--child", which, "--steps", str(steps), "--", *extra]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=this_checkout_first())
@@ -212,6 +228,7 @@ def main(argv=None) -> None:
     for name in variants:
         report[f"{name}_vs_sb3"] = report[f"{name}_steps_per_s"] / report["sb3_steps_per_s"]
     report["runs"] = results
+    report["cpu"] = cpu_description()
     if args.floor:
         report["floor"] = in_subprocess("floor", 300, [])
     if args.collector:

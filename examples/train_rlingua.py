@@ -5,7 +5,7 @@
     python examples/train_rlingua.py --task open_drawer --total-steps 25000  # an RLBench-like robosuite task
     python examples/train_rlingua.py --no-controller         # plain TD3+HER, same code path
     python examples/train_rlingua.py --controller my_ctrl.py # a controller from `rlingua synthesize`
-    python examples/train_rlingua.py --precision bf16        # bf16 hidden layers: ~10% faster loop on AMX CPUs
+    python examples/train_rlingua.py --precision bf16        # bf16 hidden layers: ~10% faster loop on AMX CPUs only
     python examples/train_rlingua.py --task PandaPush --lambda-label 1  # also imitate controller labels on policy steps
 
 Read top to bottom: env → controller → networks → buffers (+HER) → mixed collector → loss → loop.
@@ -95,7 +95,8 @@ def parse_args(argv=None):
     p.add_argument("--actor-hidden", type=int, nargs="+", default=None,
                    help="hidden layer sizes of the actor (default: --hidden)")
     p.add_argument("--precision", choices=["fp32", "bf16"], default="fp32",
-                   help="bf16: hidden layers under bfloat16 autocast (faster on CPUs with AMX)")
+                   help="bf16: hidden layers under bfloat16 autocast (faster on CPUs with AMX, several times slower "
+                        "on CPUs without native bf16: a warning says so)")
     # bookkeeping
     p.add_argument("--eval-interval", type=int, default=1000)
     p.add_argument("--eval-episodes", type=int, default=50)

@@ -31,6 +31,34 @@ def test_bf16_networks_keep_float32_weights_outputs_and_gradients(env):
     assert action.dtype == torch.float32 and action.abs().max() <= 1
 
 
+def test_cpu_bf16_support_is_read_from_the_cpu_flags(tmp_path):
+    from torchrl_rlingua.models import cpu_has_native_bf16
+
+    info = tmp_path / "cpuinfo"
+    info.write_text("processor : 0\nflags : fpu sse avx2 fma amx_bf16 amx_tile\n")
+    assert cpu_has_native_bf16(info) is True
+    info.write_text("processor : 0\nflags : fpu sse avx2 fma avx512f\n")
+    assert cpu_has_native_bf16(info) is False
+    assert cpu_has_native_bf16(tmp_path / "missing") is None
+
+
+@pytest.mark.parametrize("native", [False, True, None])
+def test_bf16_warns_only_on_a_cpu_known_to_lack_native_bf16(env, monkeypatch, native):
+    import warnings
+
+    from torchrl_rlingua import models
+
+    monkeypatch.setattr(models, "cpu_has_native_bf16", lambda: native)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        make_td3_actor_critic(env, hidden=(8,), precision="bf16")
+        make_td3_actor_critic(env, hidden=(8,))  # fp32 never warns
+    messages = [str(w.message) for w in caught if "bf16" in str(w.message)]
+    assert len(messages) == (1 if native is False else 0)
+    if messages:
+        assert "AVX512-BF16" in messages[0] and "slower" in messages[0]
+
+
 def test_unknown_precision_is_refused(env):
     with pytest.raises(ValueError, match="precision"):
         make_td3_actor_critic(env, precision="fp16")

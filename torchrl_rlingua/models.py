@@ -1,6 +1,8 @@
 """TD3 networks for goal-conditioned and plain observation envs (stable-baselines3's TD3 sizes)."""
 from __future__ import annotations
 
+import warnings
+from pathlib import Path
 from typing import Sequence
 
 import torch
@@ -123,6 +125,15 @@ def observation_keys(env) -> list[str]:
     return keys
 
 
+def cpu_has_native_bf16(cpuinfo: str | Path = "/proc/cpuinfo") -> bool | None:
+    """Whether this CPU multiplies bfloat16 natively (AMX-BF16 or AVX512-BF16); ``None`` if unknown."""
+    try:
+        flags = Path(cpuinfo).read_text().split()
+    except OSError:
+        return None
+    return "amx_bf16" in flags or "avx512_bf16" in flags
+
+
 def make_td3_actor_critic(env, hidden: Sequence[int] = SB3_TD3_HIDDEN, *, precision: str = "fp32",
                           normalizer: InputNormalizer | None = None,
                           actor_hidden: Sequence[int] | None = None) -> tuple[TensorDictModule, TensorDictModule]:
@@ -131,13 +142,18 @@ def make_td3_actor_critic(env, hidden: Sequence[int] = SB3_TD3_HIDDEN, *, precis
     ``hidden``: hidden layer sizes of the critic, and of the actor unless ``actor_hidden`` is given.
 
     ``precision="bf16"``: hidden layers under bfloat16 autocast (see ``_CatMLP``); ~40% less
-    time per TD3 update on CPUs with AMX/AVX512-BF16 (benchmarks/speed.py), slower on CPUs without.
+    time per TD3 update on CPUs with AMX/AVX512-BF16 (benchmarks/speed.py), several times slower on
+    CPUs without (a warning says so, from :func:`cpu_has_native_bf16`).
     ``normalizer``: an :class:`InputNormalizer` over :func:`observation_keys` shared by both
     networks (the caller feeds it with :meth:`InputNormalizer.update`).
     """
     if precision not in ("fp32", "bf16"):
         raise ValueError(f"precision must be 'fp32' or 'bf16', got {precision!r}")
     bf16 = precision == "bf16"
+    if bf16 and cpu_has_native_bf16() is False:
+        # Measured on an AVX2-only EPYC: 8.8 env steps/s in bf16 with half the updates, 33 in fp32.
+        warnings.warn("precision='bf16' on a CPU without AMX-BF16 or AVX512-BF16: bfloat16 matmuls are "
+                      "emulated there and the update runs several times slower than fp32", stacklevel=2)
     keys = observation_keys(env)
     if normalizer is not None and normalizer.in_keys != keys:
         raise ValueError(f"the normalizer's in_keys {normalizer.in_keys} must be the networks' observations {keys}")
