@@ -10,6 +10,7 @@ def env():
     return make_panda_env("PandaReach", seed=0)
 
 
+@pytest.mark.filterwarnings("ignore:precision=.bf16. on a CPU without")  # the warning has its own test
 def test_bf16_networks_keep_float32_weights_outputs_and_gradients(env):
     torch.manual_seed(0)
     actor32, critic32 = make_td3_actor_critic(env, hidden=(64, 64))
