@@ -5,10 +5,14 @@
 Fills both HER buffers with 2 000 mixed-collector steps, then reports ms per call of: a full update
 (critic step every call, actor + target step every second), the two buffer samples with HER, the
 critic step, the actor step and the target update. ``--cprofile`` adds the top functions by own time.
+``--bare-critic`` also times a bare critic step on deep copies of the very same modules and batch
+(plain tensors, no TensorDict, no functional parameters) and the cost of putting TorchRL's
+functional parameters into the critic: the loss module's Python overhead over the compute.
 """
 from __future__ import annotations
 
 import argparse
+import copy
 import cProfile
 import pstats
 import time
@@ -39,6 +43,8 @@ def main(argv=None) -> None:
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--precision", choices=["fp32", "bf16"], default="fp32")
     p.add_argument("--cprofile", action="store_true")
+    p.add_argument("--bare-critic", action="store_true",
+                   help="also time a bare critic step with the same modules, and the parameter swap")
     p.add_argument("--actor-hidden", type=int, nargs="+", default=None,
                    help="the actor's hidden sizes (default: the critics', 400 300)")
     args = p.parse_args(argv)
@@ -87,10 +93,46 @@ def main(argv=None) -> None:
             rl_buffer, llm_buffer, 256)), ("critic step", critic_step), ("actor step", actor_step),
                      ("target update", lambda i: target_update.step())):
         print(f"  {name}: {ms_per_call(fn):.2f}")
+    if args.bare_critic:
+        for name, fn in bare_critic_timings(loss, actor, critic, td.exclude("controller")).items():
+            print(f"  {name}: {ms_per_call(fn):.2f}")
     if args.cprofile:
         profile = cProfile.Profile()
         profile.runcall(lambda: [update(i) for i in range(200)])
         pstats.Stats(profile).sort_stats("tottime").print_stats(20)
+
+
+def bare_critic_timings(loss: TD3BCLoss, actor, critic, batch) -> dict:
+    """Callables for: TorchRL's critic step, the same step on plain modules and tensors, one parameter swap."""
+    target_actor, q1, q2, target_q1, target_q2 = (copy.deepcopy(m.module) for m in (actor, critic, critic, critic, critic))
+    optim_bare = torch.optim.Adam([*q1.parameters(), *q2.parameters()], lr=1e-3, fused=True)
+    optim_loss = torch.optim.Adam(loss.qvalue_network_params.values(True, True), lr=1e-3, fused=True)
+    obs, goal, action = batch["observation"], batch["desired_goal"], batch["action"]
+    next_obs, next_goal, reward = batch["next", "observation"], batch["next", "desired_goal"], batch["next", "reward"]
+    not_done = 1 - batch["next", "terminated"].float()
+
+    def torchrl_step(_i):
+        optim_loss.zero_grad()
+        loss.value_loss(batch)[0].backward()
+        optim_loss.step()
+
+    def bare_step(_i):
+        with torch.no_grad():
+            noise = (loss.policy_noise * torch.randn_like(action)).clamp(-loss.noise_clip, loss.noise_clip)
+            next_action = (target_actor(next_obs, next_goal) + noise).clamp(-1, 1)
+            next_q = torch.min(target_q1(next_obs, next_goal, next_action), target_q2(next_obs, next_goal, next_action))
+            y = reward + loss.value_estimator.gamma * not_done * next_q
+        value = (q1(obs, goal, action) - y).pow(2).mean() + (q2(obs, goal, action) - y).pow(2).mean()
+        optim_bare.zero_grad()
+        value.backward()
+        optim_bare.step()
+
+    def parameter_swap(_i):
+        with loss.qvalue_network_params[0].to_module(critic, preserve_module_state=False):
+            pass
+
+    return {"critic step, TorchRL TD3Loss": torchrl_step, "critic step, bare (same modules)": bare_step,
+            "index + to_module of one critic's parameters": parameter_swap}
 
 
 if __name__ == "__main__":
