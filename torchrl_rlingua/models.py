@@ -151,7 +151,7 @@ def make_td3_actor_critic(env, hidden: Sequence[int] = SB3_TD3_HIDDEN, *, precis
         raise ValueError(f"precision must be 'fp32' or 'bf16', got {precision!r}")
     bf16 = precision == "bf16"
     if bf16 and cpu_has_native_bf16() is False:
-        # Measured on an AVX2-only EPYC: 8.8 env steps/s in bf16 with half the updates, 33 in fp32.
+        # Measured on an AVX2-only EPYC (speed.py --floor): 184 ms per bare bf16 update, 14 ms in fp32.
         warnings.warn("precision='bf16' on a CPU without AMX-BF16 or AVX512-BF16: bfloat16 matmuls are "
                       "emulated there and the update runs several times slower than fp32", stacklevel=2)
     keys = observation_keys(env)
