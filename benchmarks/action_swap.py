@@ -1,6 +1,6 @@
 """Diagnostic: which action dimensions does a run's actor get wrong?
 
-    python benchmarks/action_swap.py --run benchmarks/results_stack/PandaStack/rlingua-label5-s0
+    python benchmarks/action_swap.py --run benchmarks/results/PandaStack/stack-100k-label5/rlingua-s0
 
 Loads the run's final checkpoint and evaluates, on the same ``--rounds`` × ``--episodes`` seeded
 episodes (eval rounds 1000, 1001, ... of the run's seed, which no training-time eval uses), the
@@ -18,18 +18,16 @@ to the gripper displacement (``xyz``, dimensions 0–2) and, for 4-D actions, th
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import torch
 from tensordict.nn import TensorDictModuleBase
 
-from label_error import load_run  # sibling script
-from target_actor_eval import FIRST_ROUND
 from torchrl_rlingua.controllers import ControllerModule
 from torchrl_rlingua.controllers import load_task_controller
-from torchrl_rlingua.envs import make_task_env
 from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
+from torchrl_rlingua.train import load_run
+from torchrl_rlingua.train.heldout import FIRST_HELDOUT_ROUND
 
 
 class ActionSwap(TensorDictModuleBase):
@@ -82,24 +80,27 @@ def parse_groups(specs: list[str] | None, action_dim: int) -> dict[str, list[int
 
 def swap_success(run: Path, groups: dict[str, list[int]] | None, rounds: int, episodes: int) -> dict[str, float]:
     """Success of the actor, of each swap, and of the controller alone on the same episodes."""
-    config = json.loads((run / "config.json").read_text())
-    env = make_task_env(config["task"])
-    actor, _ = load_run(run, env)
+    record = load_run(run)
+    config = record.config
+    env = record.make_env()
+    actor, weights = record.load_actor(env)
     action_dim = env.action_spec.shape[-1]
     groups = groups or default_groups(action_dim)
-    controller = ControllerModule(load_task_controller(config["task"], config.get("controller")),
+    controller = ControllerModule(load_task_controller(config.task, config.controller,
+                                                       variant=config.controller_variant),
                                   env.observation_layout, env.action_layout, out_key="controller_action")
     policies = {"policy": ActionSwap(actor, controller, [])}
     policies.update({f"controller {name}": ActionSwap(actor, controller, dims) for name, dims in groups.items()})
     policies["controller"] = ActionSwap(actor, controller, list(range(action_dim)))
-    seeds = [eval_round_seed(config["seed"], FIRST_ROUND + k) for k in range(rounds)]
-    return {name: sum(evaluate_policy(env, policy, episodes, seed=s).success_rate for s in seeds) / rounds
-            for name, policy in policies.items()}
+    seeds = [eval_round_seed(config.seed, FIRST_HELDOUT_ROUND + k) for k in range(rounds)]
+    with weights["live"].to_module(actor):  # the live actor
+        return {name: sum(evaluate_policy(env, policy, episodes, seed=s).success_rate for s in seeds) / rounds
+                for name, policy in policies.items()}
 
 
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--run", required=True, help="a train_rlingua.py output folder with a checkpoint")
+    p.add_argument("--run", required=True, help="a run folder (rlingua train's --out) with a checkpoint")
     p.add_argument("--groups", nargs="+", default=None, metavar="NAME=D,D",
                    help="action-dimension groups to hand to the controller one at a time (default: xyz=0,1,2 "
                         "and, for 4-D actions, fingers=3)")
@@ -109,8 +110,7 @@ def main(argv=None) -> None:
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
     run = Path(args.run)
-    config = json.loads((run / "config.json").read_text())
-    groups = parse_groups(args.groups, make_task_env(config["task"]).action_spec.shape[-1])
+    groups = parse_groups(args.groups, load_run(run).make_env().action_spec.shape[-1])
     rates = swap_success(run, groups, args.rounds, args.episodes)
     print(f"{run} ({args.rounds} x {args.episodes} episodes): "
           + ", ".join(f"{name} {rate:.3f}" for name, rate in rates.items()))

@@ -1,6 +1,6 @@
 """Diagnostic: how good is pure behaviour cloning of a run's controller transitions (R_LLM)?
 
-    python benchmarks/bc_probe.py --run benchmarks/results_push_ablation/PandaPush/rlingua-im5-s0
+    python benchmarks/bc_probe.py --run benchmarks/results/PandaPush/push-40k-im5/rlingua-s0
 
 Loads ``<run>/checkpoint``'s R_LLM buffer, trains a fresh actor of the same shape on
 ``mean ‖π(s) − a_ctrl‖²`` alone (no critic), and prints the fit (MSE over the whole buffer) and
@@ -22,7 +22,6 @@ import json
 from pathlib import Path
 
 import torch
-from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from torchrl_rlingua.controllers import ControllerModule
@@ -31,38 +30,9 @@ from torchrl_rlingua.envs import make_task_env
 from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
 from torchrl_rlingua.models import SB3_TD3_HIDDEN, InputNormalizer, make_td3_actor_critic, observation_keys
 from torchrl_rlingua.objectives.imitation import action_mse
+from torchrl_rlingua.results.diagnostics import finger_report, load_buffer
 
 DEMO_SEED = 123_456_789  # the demonstrations' episodes, apart from eval_round_seed's rounds
-
-
-def load_buffer(run: Path, name: str) -> TensorDictReplayBuffer:
-    folder = next((run / "checkpoint" / "components").glob(f"*-{name}"), None)
-    if folder is None:
-        raise FileNotFoundError(f"no {name} in {run / 'checkpoint'}: was the run trained with a controller?")
-    config = json.loads((run / "config.json").read_text())
-    rb = TensorDictReplayBuffer(storage=LazyTensorStorage(min(config["buffer_size"], config["total_steps"])))
-    rb.loads(folder)
-    return rb
-
-
-def newest_transitions(rb: TensorDictReplayBuffer, n: int):
-    """The ``n`` most recently stored transitions (fewer if the buffer holds fewer), oldest first."""
-    if len(rb) == rb.storage.max_size:
-        raise ValueError("the buffer is full, so its storage order is no longer time order")
-    return rb.storage[max(len(rb) - n, 0): len(rb)]
-
-
-def finger_report(pred: torch.Tensor, label: torch.Tensor) -> list[str]:
-    """Finger command (last action dim) of ``pred`` vs ``label`` (``[N, A]``): error and sign agreement,
-    split into saturated labels (|a| ≥ 0.5: open or close) and gentle ones (|a| < 0.5)."""
-    finger, err = label[:, -1], (pred[:, -1] - label[:, -1]).pow(2)
-    lines = []
-    for name, rows in (("saturated |a| >= 0.5", finger.abs() >= 0.5), ("gentle |a| < 0.5", finger.abs() < 0.5)):
-        if rows.any():
-            agree = ((pred[rows, -1] > 0) == (finger[rows] > 0)).float().mean()
-            lines.append(f"finger labels {name}: {rows.float().mean():.2f} of steps, error {err[rows].mean():.3f}, "
-                         f"sign agreement {agree:.2f}")
-    return lines
 
 
 def cloning_data(run: Path, keys: list, with_labels: bool):
@@ -103,7 +73,7 @@ def rollout_steps(env, policy, episodes: int, seed: int):
 
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--run", default=None, help="a train_rlingua.py output folder with a checkpoint")
+    p.add_argument("--run", default=None, help="a run folder (rlingua train's --out) with a checkpoint")
     p.add_argument("--task", default=None, help="with --demos and no --run: the task whose controller to clone")
     p.add_argument("--demos", type=int, default=0, metavar="N",
                    help="clone N whole episodes of the controller acting alone instead of the run's buffers")

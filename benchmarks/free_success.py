@@ -46,7 +46,7 @@ def main(argv=None) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--blocks", type=int, default=20, help="eval blocks (a 20-eval run sees 20)")
     p.add_argument("--episodes", type=int, default=50, help="episodes per block")
-    p.add_argument("--results", default=str(ROOT / "benchmarks" / "results_free_success"))
+    p.add_argument("--results", default=str(ROOT / "benchmarks" / "results"), help="writes <results>/free_success.md")
     args = p.parse_args(argv)
     lines = [f"Zero-action success, seed {args.seed}: {args.blocks} blocks of {args.episodes} eval episodes",
              "", "| task | mean | min–max over blocks |", "|---|---|---|"]

@@ -1,6 +1,6 @@
 """Diagnostic: where does a run's actor disagree with the controller's labels, action dim by dim?
 
-    python benchmarks/label_error.py --run benchmarks/results_stack/PandaStack/rlingua-label5-s0
+    python benchmarks/label_error.py --run benchmarks/results/PandaStack/stack-100k-label5/rlingua-s0
 
 For a run trained with ``--lambda-label``: loads the actor from ``<run>/checkpoint`` and R_RL's
 newest ``--last`` labelled steps (the states the policy visited, with the controller's action on
@@ -14,55 +14,28 @@ states carry an open label: a policy that blurs a nearby phase switch shows a la
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import torch
-from tensordict import TensorDict
-from torchrl.checkpoint import Checkpoint
 
-from bc_probe import finger_report, load_buffer, newest_transitions  # sibling script
-from torchrl_rlingua.averaging import WeightAverage
-from torchrl_rlingua.envs import make_task_env
-from torchrl_rlingua.models import SB3_TD3_HIDDEN, InputNormalizer, make_td3_actor_critic, observation_keys
-from torchrl_rlingua.objectives import TD3BCLoss
-
-
-def load_run(run: Path, env) -> tuple:
-    """The run's actor and its loaded checkpoint components (``loss``, ``normalizer`` for ``--obs-norm``
-    runs, ``actor_average`` for ``--eval-average`` runs); the actor holds the live weights."""
-    config = json.loads((run / "config.json").read_text())
-    components = {}
-    normalizer = None
-    if config.get("obs_norm"):
-        normalizer = components["normalizer"] = InputNormalizer(observation_keys(env))
-    actor, critic = make_td3_actor_critic(env, config.get("hidden", SB3_TD3_HIDDEN), normalizer=normalizer,
-                                          actor_hidden=config.get("actor_hidden"))
-    components["loss"] = TD3BCLoss(actor, critic, action_spec=env.action_spec, deactivate_vmap=True)
-    if config.get("eval_average"):
-        components["actor_average"] = WeightAverage(TensorDict.from_module(actor), config["eval_average"])
-    Checkpoint(**components).load(run / "checkpoint", components=list(components))
-    return actor, components
-
-
-def load_actor(run: Path, env):
-    """The run's trained (live) actor."""
-    return load_run(run, env)[0]
+from torchrl_rlingua.results.diagnostics import finger_report, load_buffer, newest_transitions
+from torchrl_rlingua.train import load_run
 
 
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--run", required=True, help="a train_rlingua.py output folder trained with --lambda-label")
+    p.add_argument("--run", required=True, help="a run folder (rlingua train's --out) trained with --lambda-label")
     p.add_argument("--last", type=int, default=20_000, help="how many of the newest R_RL steps to read")
     args = p.parse_args(argv)
     run = Path(args.run)
-    env = make_task_env(json.loads((run / "config.json").read_text())["task"], seed=0)
-    actor = load_actor(run, env)
+    record = load_run(run)
+    env = record.make_env(seed=0)
+    actor, weights = record.load_actor(env)
     data = newest_transitions(load_buffer(run, "rl_buffer"), args.last)
     if "controller_action" not in data.keys():
         raise KeyError(f"{run}'s R_RL has no controller labels: was it trained with --lambda-label?")
     data = data[data["controller_ok"].reshape(-1)]
-    with torch.no_grad():
+    with torch.no_grad(), weights["live"].to_module(actor):  # the live actor
         pred = actor(data.select(*actor.in_keys).clone())["action"]
     label = data["controller_action"]
     err = (pred - label).pow(2)

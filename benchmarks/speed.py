@@ -22,9 +22,15 @@ import sys
 import time
 from pathlib import Path
 
-from sweep import this_checkout_first  # benchmarks/ is on sys.path when run as a script
-
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def this_checkout_first() -> dict:
+    """The environment of child processes: this checkout's ``torchrl_rlingua`` before any installed copy."""
+    import os
+
+    paths = [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(paths)}
 
 
 def ours(steps: int, extra: list[str]) -> float:

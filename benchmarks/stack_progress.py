@@ -1,6 +1,6 @@
 """Diagnostic: how far do a PandaStack run's late training episodes get, object by object?
 
-    python benchmarks/stack_progress.py --run benchmarks/results_stack/PandaStack/rlingua-label5-s0
+    python benchmarks/stack_progress.py --run benchmarks/results/PandaStack/stack-100k-label5/rlingua-s0
 
 Reads ``<run>/checkpoint``'s R_RL buffer (the steps the policy acted on; late in training that is
 nearly every step) and reports, over its last ``--last`` stored transitions, the fraction whose
@@ -10,21 +10,21 @@ Distances use the stored, never relabelled goals; "on target" is per object, ``<
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-from bc_probe import load_buffer, newest_transitions  # sibling script
+from torchrl_rlingua.results.diagnostics import load_buffer, newest_transitions
+from torchrl_rlingua.train import load_run
 
 
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--run", required=True, help="a PandaStack train_rlingua.py output folder with a checkpoint")
+    p.add_argument("--run", required=True, help="a PandaStack run folder (rlingua train's --out) with a checkpoint")
     p.add_argument("--last", type=int, default=10_000, help="how many of the newest transitions to read")
     p.add_argument("--threshold", type=float, default=0.05)
     args = p.parse_args(argv)
 
     run = Path(args.run)
-    task = json.loads((run / "config.json").read_text())["task"]
+    task = load_run(run).config.task
     if task != "PandaStack":
         raise ValueError(f"{run} is a {task} run; this diagnostic reads PandaStack's two-object goal")
     data = newest_transitions(load_buffer(run, "rl_buffer"), args.last)

@@ -1,5 +1,6 @@
 import importlib.util
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ def load_repo_script(relative_path: str):
     path = ROOT / relative_path
     spec = importlib.util.spec_from_file_location(path.stem, path)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses (and pickling) look their module up by name
     spec.loader.exec_module(module)
     return module
 
@@ -56,3 +58,68 @@ def make_buffers(capacity=10_000, goal_store=None, her_ratio=0.8):
 def _seed():
     torch.manual_seed(0)
     np.random.seed(0)
+
+
+def write_experiment(root: Path, name: str, **keys) -> Path:
+    """``<root>/benchmarks/experiments/<name>.toml`` with these keys (TOML written by hand, tables last)."""
+    import json
+
+    defaults = dict(label=f"{name} label", description="synthetic", preset="paper", tasks=["PandaReach"],
+                    methods=["rlingua", "td3", "controller"], seeds=[0, 1], budget=400, eval_interval=100,
+                    eval_episodes=50)
+    defaults.update(keys)
+
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, dict):
+            return "{" + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + "}"
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return json.dumps(v)
+
+    tables = {k: defaults.pop(k) for k in ("overrides", "report") if k in defaults}
+    lines = [f"{k} = {value(v)}" for k, v in defaults.items()]
+    for table, entries in tables.items():
+        lines += [f"[{table}]"] + [f"{k} = {value(v)}" for k, v in entries.items()]
+    path = root / "benchmarks" / "experiments" / f"{name}.toml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def write_run(root: Path, task: str, experiment: str, run: str, successes, *, step: int = 100, budget=None,
+              finished: bool = True, live=None, config: dict | None = None) -> Path:
+    """A run folder ``benchmarks/results/<task>/<experiment>/<run>`` with evals at step, 2·step, ...
+
+    ``finished=False``: no summary.json, the evals in progress.json (a run stopped at its last
+    checkpoint). ``live``: the live actor's evals of an --eval-average run (``success_online``).
+    Controller runs (``controller-s<seed>``) get one eval at step 0.
+    """
+    import json
+
+    from torchrl_rlingua.train import TrainConfig
+
+    folder = root / "benchmarks" / "results" / task / experiment / run
+    folder.mkdir(parents=True)
+    if run.startswith("controller"):
+        (folder / "eval.csv").write_text(f"step,success,return,wall_time,p\n0,{successes[0]},-1.0,0.0,1.0\n")
+        (folder / "summary.json").write_text(json.dumps({"final_success": successes[0], "episodes": 50}))
+        return folder
+    seed = int(run.rsplit("-s", 1)[1])
+    cfg = TrainConfig(task=task, seed=seed, total_steps=budget or step * len(successes),
+                      method="td3" if run.startswith("td3") else "rlingua",
+                      eval_average=0.001 if live is not None else None, **(config or {}))
+    (folder / "config.json").write_text(json.dumps(cfg.to_dict()))
+    evals = [{"step": (i + 1) * step, "success": s, "return": -1.0, "wall_time": 0.0, "p": 0.1,
+              **({"success_online": live[i]} if live is not None else {})} for i, s in enumerate(successes)]
+    if finished:
+        keys = list(evals[0])
+        rows = [",".join(keys)] + [",".join(str(e[k]) for k in keys) for e in evals]
+        (folder / "eval.csv").write_text("\n".join(rows) + "\n")
+        (folder / "summary.json").write_text(json.dumps({"final_success": successes[-1], "finished": True,
+                                                          "steps_per_second": 12.5}))
+    else:
+        (folder / "progress.json").write_text(json.dumps({"updates": 10, "evals": evals}))
+    (folder / "command.txt").write_text(f"rlingua train --task {task} --out benchmarks/results/{task}/{experiment}/{run}\n")
+    return folder

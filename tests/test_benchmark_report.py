@@ -1,73 +1,75 @@
-"""benchmarks/report.py: table rows from per-run eval.csv folders (synthetic curves)."""
-import json
-from pathlib import Path
-
+"""The benchmark report (``rlingua report``, ``torchrl_rlingua.results.report``): tables and figures of
+experiments declared as files, on synthetic run folders."""
 import pytest
-from conftest import load_repo_script
+from conftest import load_repo_script, write_experiment, write_run
+
+from torchrl_rlingua.results.experiments import ExperimentError
+from torchrl_rlingua.results.report import main, write_report
 
 
-def load_report():
-    return load_repo_script("benchmarks/report.py")
+def table(root, task, experiment):
+    """``{label: cells}`` of the first table of ``<task>/<experiment>.md``."""
+    text = (root / "benchmarks" / "results" / task / f"{experiment}.md").read_text()
+    first = text.split("| task | method |")[1].split("\n\n")[0]
+    return {line.split(" | ")[1]: line.split(" | ") for line in first.splitlines() if line.startswith(f"| {task} |")}
 
 
-def write_run(folder: Path, successes: list[float], step: int = 100) -> None:
-    folder.mkdir(parents=True)
-    rows = ["step,success,return,wall_time,p"] + [f"{(i + 1) * step},{s},-1.0,0.0,0.1" for i, s in enumerate(successes)]
-    (folder / "eval.csv").write_text("\n".join(rows) + "\n")
-    (folder / "summary.json").write_text(json.dumps({"final_success": successes[-1]}))
-    (folder / "command.txt").write_text(f"examples/train_rlingua.py --out {folder}\n")
-
-
-def test_rows_merge_folders_and_give_steps_to_threshold_and_ratio(tmp_path):
-    base, ablation = tmp_path / "base", tmp_path / "ablation"
-    write_run(base / "T" / "td3-s0", [0.1, 0.5, 0.8, 0.9])      # 0.8 at 300
-    write_run(base / "T" / "td3-s1", [0.1, 0.2, 0.3, 0.85])     # 0.8 at 400
-    write_run(base / "T" / "rlingua-s0", [0.9, 0.9, 0.9, 0.9])  # 0.8 at 100
-    write_run(base / "T" / "rlingua-s1", [0.5, 0.95, 1.0, 1.0])  # 0.8 at 200
-    write_run(ablation / "T" / "rlingua-x-s0", [0.0, 0.0, 0.0, 0.2])
-    (base / "T" / "rlingua-s2").mkdir()  # unfinished run: no summary.json, left out
-    report = load_report()
-    report.main(["--results", str(ablation), "--also", str(base)])
-    table = (ablation / "results.md").read_text()
-    rows = {line.split(" | ")[1]: line.split(" | ") for line in table.splitlines() if line.startswith("| T |")}
-    rlingua, td3, ablated = rows[report.LABELS["rlingua"]], rows[report.LABELS["td3"]], rows["rlingua-x"]
+def test_rows_give_steps_to_threshold_held_level_and_ratio_with_labels_from_the_files(tmp_path):
+    write_experiment(tmp_path, "base", label="baseline")
+    write_run(tmp_path, "PandaReach", "base", "td3-s0", [0.1, 0.5, 0.8, 0.9])      # 0.8 at 300
+    write_run(tmp_path, "PandaReach", "base", "td3-s1", [0.1, 0.2, 0.3, 0.85])     # 0.8 at 400
+    write_run(tmp_path, "PandaReach", "base", "rlingua-s0", [0.9, 0.9, 0.7, 0.9])  # 0.8 at 100, stays from 400
+    write_run(tmp_path, "PandaReach", "base", "rlingua-s1", [0.5, 0.95, 1.0, 1.0])  # 0.8 at 200, stays from 200
+    write_run(tmp_path, "PandaReach", "base", "controller-s0", [1.0])
+    write_run(tmp_path, "PandaReach", "base", "controller-s1", [0.9])
+    write_experiment(tmp_path, "ablation", label="the ablation", methods=["rlingua"], seeds=[0],
+                     report={"compare": ["base"]})
+    write_run(tmp_path, "PandaReach", "ablation", "rlingua-s0", [0.0, 0.0, 0.0, 0.2])
+    write_report(tmp_path)
+    rows = table(tmp_path, "PandaReach", "ablation")
+    rlingua, td3, ablated = rows["baseline: RLingua"], rows["baseline: TD3 (+HER on goal tasks)"], rows["the ablation"]
     assert rlingua[2] == "150 [100, 200]" and td3[2] == "350 [300, 400]"
-    assert rlingua[7] == f"{150 / 350:.2f}" and rlingua[8] == "2 |"
-    assert ablated[2] == ">400" and ablated[4] == "0.20" and ablated[5] == "0.05"  # mean of the last evals
-    assert rlingua[5] == f"{(0.9 + 0.8625) / 2:.2f}"  # median over seeds of the last-eval means
-    assert (ablation / "T.png").exists() and not (base / "T.png").exists()
+    assert rlingua[4] == "300 [200, 400]"  # stays >= 0.8 from
+    assert rlingua[8] == f"{150 / 350:.2f}" and rlingua[9] == "2 |"
+    assert ablated[2] == ">400" and ablated[5] == "0.20" and ablated[6] == "0.05"  # mean of the last evals
+    assert rlingua[6] == f"{(0.85 + 0.8625) / 2:.2f}"  # median over seeds of the last-eval means
+    assert rows["controller alone"][5] == "0.95"  # median of the controller seeds
+    results = tmp_path / "benchmarks" / "results"
+    assert (results / "PandaReach" / "ablation.png").exists() and (results / "PandaReach" / "base.png").exists()
+    # The label is the experiment file's: change it and the table follows.
+    write_experiment(tmp_path, "ablation", label="renamed", methods=["rlingua"], seeds=[0], report={"compare": ["base"]})
+    write_report(tmp_path, experiments=["ablation"], figures=False)
+    assert "renamed" in table(tmp_path, "PandaReach", "ablation") and "the ablation" not in table(
+        tmp_path, "PandaReach", "ablation")
 
 
 def test_thresholds_choose_the_steps_to_columns_and_the_ratios_level(tmp_path):
-    write_run(tmp_path / "T" / "td3-s0", [0.1, 0.3, 0.6, 0.7])      # 0.6 at 300, never 0.8
-    write_run(tmp_path / "T" / "rlingua-s0", [0.2, 0.65, 0.7, 0.9])  # 0.6 at 200
-    report = load_report()
-    report.main(["--results", str(tmp_path), "--thresholds", "0.6"])
-    lines = (tmp_path / "results.md").read_text().splitlines()
-    assert "| steps to 0.6 | final success" in lines[0] and "steps-to-0.6 ratio" in lines[0]
-    assert lines[1].count("---") == len(lines[0].split(" | "))  # the separator matches the header
-    rlingua = next(line for line in lines if line.startswith(f"| T | {report.LABELS['rlingua']} |")).split(" | ")
-    assert rlingua[2] == "200 [200, 200]" and rlingua[3] == "0.90" and rlingua[6] == f"{200 / 300:.2f}"
+    write_experiment(tmp_path, "e", seeds=[0], methods=["rlingua", "td3"], report={"thresholds": [0.6]})
+    write_run(tmp_path, "PandaReach", "e", "td3-s0", [0.1, 0.3, 0.6, 0.7])      # 0.6 at 300, never 0.8
+    write_run(tmp_path, "PandaReach", "e", "rlingua-s0", [0.2, 0.65, 0.7, 0.9])  # 0.6 at 200
+    write_report(tmp_path, figures=False)
+    lines = (tmp_path / "benchmarks" / "results" / "PandaReach" / "e.md").read_text().split("| task |")[1]
+    header, separator = ("| task |" + lines).splitlines()[:2]
+    assert "| steps to 0.6 | stays ≥ 0.6 from | final success" in header and "steps-to-0.6 ratio" in header
+    assert separator.count("---") == len(header.split(" | "))  # the separator matches the header
+    rlingua = table(tmp_path, "PandaReach", "e")["e label: RLingua"]
+    assert rlingua[2] == "200 [200, 200]" and rlingua[4] == "0.90" and rlingua[7] == f"{200 / 300:.2f}"
 
 
-def test_a_seed_in_two_folders_is_refused(tmp_path):
-    write_run(tmp_path / "a" / "T" / "td3-s0", [0.1])
-    write_run(tmp_path / "b" / "T" / "td3-s0", [0.2])
-    with pytest.raises(ValueError, match="td3 seed 0"):
-        load_report().main(["--results", str(tmp_path / "a"), "--also", str(tmp_path / "b")])
-
-
-def test_also_methods_takes_only_the_named_baselines(tmp_path):
-    rerun, earlier = tmp_path / "rerun", tmp_path / "earlier"
-    write_run(rerun / "T" / "rlingua-s0", [0.5, 0.9])
-    write_run(earlier / "T" / "rlingua-s0", [0.1, 0.2])  # superseded by the rerun: not a duplicate here
-    write_run(earlier / "T" / "td3-s0", [0.1, 0.3])
-    report = load_report()
-    report.main(["--results", str(rerun), "--also", str(earlier), "--also-methods", "td3"])
-    table = (rerun / "results.md").read_text()
-    rows = {line.split(" | ")[1]: line.split(" | ") for line in table.splitlines() if line.startswith("| T |")}
-    assert rows[report.LABELS["rlingua"]][4] == "0.90" and rows[report.LABELS["td3"]][4] == "0.30"
-    assert table.count("examples/train_rlingua.py") == 2
+def test_compare_draws_chosen_experiments_side_by_side_with_method_filters(tmp_path):
+    write_experiment(tmp_path, "rerun", label="rerun", methods=["rlingua"], seeds=[0])
+    write_experiment(tmp_path, "earlier", label="earlier", seeds=[0])
+    write_run(tmp_path, "PandaReach", "rerun", "rlingua-s0", [0.5, 0.9])
+    write_run(tmp_path, "PandaReach", "earlier", "rlingua-s0", [0.1, 0.2])
+    write_run(tmp_path, "PandaReach", "earlier", "td3-s0", [0.1, 0.3])
+    written = write_report(tmp_path, compare=["rerun", "earlier:td3"])
+    results = tmp_path / "benchmarks" / "results"
+    assert results / "PandaReach" / "rerun+earlier.png" in written
+    rows = table(tmp_path, "PandaReach", "rerun+earlier")
+    assert rows["rerun"][5] == "0.90" and rows["earlier: TD3 (+HER on goal tasks)"][5] == "0.30"
+    assert "earlier: RLingua" not in rows  # filtered out
+    with pytest.raises(ExperimentError, match="nope"):
+        write_report(tmp_path, compare=["rerun", "nope"])
 
 
 def test_free_success_policy_does_not_move_the_robot():
@@ -83,75 +85,66 @@ def test_free_success_policy_does_not_move_the_robot():
 
 
 def test_never_reached_names_each_seeds_budget_when_they_differ(tmp_path):
-    write_run(tmp_path / "T" / "td3-s0", [0.1, 0.2])            # budget 200
-    write_run(tmp_path / "T" / "td3-s1", [0.1, 0.2, 0.3, 0.4])  # budget 400
-    load_report().main(["--results", str(tmp_path)])
-    row = next(line for line in (tmp_path / "results.md").read_text().splitlines() if line.startswith("| T |"))
-    assert row.split(" | ")[2] == ">200–400"
-
+    write_experiment(tmp_path, "e", methods=["td3"], seeds=[0, 1])
+    write_run(tmp_path, "PandaReach", "e", "td3-s0", [0.1, 0.2])            # budget 200
+    write_run(tmp_path, "PandaReach", "e", "td3-s1", [0.1, 0.2, 0.3, 0.4])  # budget 400
+    write_report(tmp_path, figures=False)
+    assert table(tmp_path, "PandaReach", "e")["e label"][2] == ">200–400"
 
 
 def test_eval_average_runs_report_the_averaged_and_the_live_actor(tmp_path):
-    run = tmp_path / "T" / "rlingua-label5-avg-s0"
-    write_run(run, [0.5, 0.9])
-    (run / "eval.csv").write_text("step,success,return,wall_time,p,success_online\n"
-                                  "100,0.5,-1.0,0.0,0.1,0.4\n200,0.9,-1.0,0.0,0.1,0.6\n")
-    report = load_report()
-    report.main(["--results", str(tmp_path)])
-    rows = {line.split(" | ")[1]: line.split(" | ") for line in (tmp_path / "results.md").read_text().splitlines()
-            if line.startswith("| T |")}
-    assert rows[report.LABELS["rlingua-label5-avg"]][4] == "0.90"
-    live = rows[report.LABELS["rlingua-label5-avg" + report.LIVE_ACTOR]]
-    assert live[4] == "0.60" and "RATIO" not in live[7] and "live actor" not in live[7]
-
-
-def test_sweep_leaves_a_stopped_run_unfinished(tmp_path):
-    sweep = load_repo_script("benchmarks/sweep.py")
-    out = tmp_path / "PandaReach" / "rlingua-s0"
-    args = ["--eval-interval", "100", "--eval-episodes", "1", "--learning-starts", "50", "--batch-size", "16",
-            "--hidden", "32", "32"]
-    message = sweep.run_training("PandaReach", "rlingua", 0, 200, out, args + ["--stop-after", "100"])
-    assert message.endswith("stopped at 100 steps") and not (out / "summary.json").exists()
-    message = sweep.run_training("PandaReach", "rlingua", 0, 200, out, args)  # resumes and finishes
-    assert "success" in message and json.loads((out / "summary.json").read_text())["frames"] == 200
+    write_experiment(tmp_path, "avg", label="labels, averaged", methods=["rlingua", "td3"], seeds=[0])
+    write_run(tmp_path, "PandaReach", "avg", "rlingua-s0", [0.5, 0.9], live=[0.4, 0.6])
+    write_run(tmp_path, "PandaReach", "avg", "td3-s0", [0.1, 0.2])
+    write_report(tmp_path, figures=False)
+    rows = table(tmp_path, "PandaReach", "avg")
+    assert rows["labels, averaged: RLingua (averaged actor)"][5] == "0.90"
+    live = rows["labels, averaged: RLingua (live actor)"]
+    assert live[5] == "0.60" and live[8] == "–"  # neither reached 0.8; no ratio
 
 
 def test_windows_give_each_seeds_mean_eval_over_a_stretch_of_steps(tmp_path):
-    write_run(tmp_path / "T" / "rlingua-s0", [0.2, 0.4, 0.6, 0.8])  # steps 100..400
-    write_run(tmp_path / "T" / "rlingua-s1", [0.0, 1.0, 0.5, 0.9])
-    write_run(tmp_path / "T" / "controller-s0", [0.9])
-    report = load_report()
-    report.main(["--results", str(tmp_path), "--windows", "200-300", "350-400", "500-600"])
-    text = (tmp_path / "results.md").read_text()
-    window_table = text.split("per window of env steps")[1]
-    rows = [line.split(" | ") for line in window_table.splitlines() if line.startswith("| T |")]
+    write_experiment(tmp_path, "e", methods=["rlingua", "controller"], seeds=[0, 1],
+                     report={"windows": ["200-300", "350-400", "500-600"]})
+    write_run(tmp_path, "PandaReach", "e", "rlingua-s0", [0.2, 0.4, 0.6, 0.8])  # steps 100..400
+    write_run(tmp_path, "PandaReach", "e", "rlingua-s1", [0.0, 1.0, 0.5, 0.9])
+    write_run(tmp_path, "PandaReach", "e", "controller-s0", [0.9])
+    write_run(tmp_path, "PandaReach", "e", "controller-s1", [0.9])
+    write_report(tmp_path, figures=False)
+    text = (tmp_path / "benchmarks" / "results" / "PandaReach" / "e.md").read_text()
+    window_table = text.split("per window of env steps")[1].split("\n\n")[1]
+    rows = [line.split(" | ") for line in window_table.splitlines() if line.startswith("| PandaReach |")]
     assert len(rows) == 1  # the controller alone has no curve to average
     assert rows[0][2:5] == ["0.50/0.75", "0.80/0.90", "–/–"]
 
 
 def test_a_malformed_window_is_refused_with_its_text(tmp_path, capsys):
-    write_run(tmp_path / "T" / "rlingua-s0", [0.2])
     for bad in ("60000", "9-1"):
         with pytest.raises(SystemExit):
-            load_report().main(["--results", str(tmp_path), "--windows", bad])
+            main(["--root", str(tmp_path), "--windows", bad])
         assert repr(bad) in capsys.readouterr().err
 
 
-def test_stopped_runs_join_only_when_asked_from_their_last_checkpoint(tmp_path):
-    write_run(tmp_path / "T" / "rlingua-s0", [0.2, 0.9])
-    stopped = tmp_path / "T" / "rlingua-ep50-im5-actor512-s0"
-    stopped.mkdir()
-    evals = [{"step": 100, "success": 0.1, "success_online": 0.0}, {"step": 200, "success": 0.3, "success_online": 0.2}]
-    (stopped / "progress.json").write_text(json.dumps({"updates": 10, "evals": evals}))
-    report = load_report()
+def test_stopped_runs_are_labelled_and_left_out_with_finished_only(tmp_path):
+    write_experiment(tmp_path, "e", methods=["rlingua"], seeds=[0, 1], budget=1000)
+    write_run(tmp_path, "PandaReach", "e", "rlingua-s0", [0.2, 0.9], budget=200)
+    write_run(tmp_path, "PandaReach", "e", "rlingua-s1", [0.1, 0.3], live=[0.0, 0.2], budget=1000, finished=False)
+    write_report(tmp_path, figures=False)
+    rows = table(tmp_path, "PandaReach", "e")
+    averaged = rows["e label (averaged actor) (stopped)"]
+    assert averaged[2] == ">1000" and averaged[5] == "0.30" and rows["e label (live actor) (stopped)"][5] == "0.20"
+    write_report(tmp_path, figures=False, finished_only=True)
+    assert list(table(tmp_path, "PandaReach", "e")) == ["e label"]
 
-    def rows(argv):
-        report.main(["--results", str(tmp_path), *argv])
-        return {line.split(" | ")[1]: line.split(" | ") for line in (tmp_path / "results.md").read_text().splitlines()
-                if line.startswith("| T |")}
 
-    assert len(rows([])) == 1
-    included = rows(["--include-stopped"])
-    averaged = included[report.LABELS["rlingua-ep50-im5-actor512"] + report.STOPPED]
-    live = included[report.LABELS["rlingua-ep50-im5-actor512"] + report.LIVE_ACTOR + report.STOPPED]
-    assert averaged[2] == ">200" and averaged[4] == "0.30" and live[4] == "0.20"
+def test_report_wrapper_script_and_cli_regenerate_the_same_files(tmp_path, capsys):
+    from torchrl_rlingua.cli import main as cli_main
+
+    write_experiment(tmp_path, "e", methods=["rlingua"], seeds=[0])
+    write_run(tmp_path, "PandaReach", "e", "rlingua-s0", [0.2, 0.9])
+    assert cli_main(["report", "--root", str(tmp_path), "--no-figures"]) == 0
+    first = (tmp_path / "benchmarks" / "results" / "summary.csv").read_text()
+    assert load_repo_script("benchmarks/report.py").main(["--root", str(tmp_path), "--no-figures"]) == 0
+    assert (tmp_path / "benchmarks" / "results" / "summary.csv").read_text() == first
+    assert cli_main(["report", "--root", str(tmp_path), "--experiments", "nope"]) == 2
+    assert "nope" in capsys.readouterr().err

@@ -1,19 +1,28 @@
 """The diagnostics in benchmarks/ (bc_probe, label_error, target_actor_eval, action_swap) on small real runs."""
-import sys
+import ast
 from pathlib import Path
 
 import torch
 from conftest import load_repo_script
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))  # label_error imports its sibling bc_probe
+
+
+def test_the_benchmark_scripts_import_the_package_not_each_other():
+    scripts = {p.stem for p in (ROOT / "benchmarks").glob("*.py")}
+    for path in sorted((ROOT / "benchmarks").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(n.split(".")[0] in scripts for n in names), f"{path.name} imports a sibling script: {names}"
 
 
 def test_finger_report_splits_saturated_and_gentle_labels():
-    probe = load_repo_script("benchmarks/bc_probe.py")
+    from torchrl_rlingua.results.diagnostics import finger_report
+
     label = torch.tensor([[0.0, 1.0], [0.0, -1.0], [0.0, -0.2], [0.0, -0.1]])
     pred = torch.tensor([[0.0, 0.9], [0.0, -0.8], [0.0, 0.1], [0.0, -0.1]])  # one gentle sign flipped
-    saturated, gentle = probe.finger_report(pred, label)
+    saturated, gentle = finger_report(pred, label)
     assert "0.50 of steps" in saturated and "sign agreement 1.00" in saturated
     assert "0.50 of steps" in gentle and "sign agreement 0.50" in gentle and "error 0.045" in gentle
 
@@ -38,15 +47,15 @@ def test_relabelling_with_the_shipped_controller_reproduces_the_collected_labels
     assert not torch.allclose(probe.controller_actions(env, "PandaReach", str(halved), obs), target)
 
 
-def test_target_actor_eval_loads_three_distinct_weight_sets(tmp_path):
-    from torchrl_rlingua.envs import make_task_env
+def test_a_runs_three_weight_sets_load_and_target_actor_eval_plays_them(tmp_path):
+    from torchrl_rlingua.train import load_run
 
     load_repo_script("examples/train_rlingua.py").main(
         ["--total-steps", "200", "--eval-interval", "200", "--eval-episodes", "1", "--learning-starts", "50",
          "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--eval-average", "0.001",
          "--hidden", "32", "32"])
     script = load_repo_script("benchmarks/target_actor_eval.py")
-    _, weights = script.actor_weights(tmp_path, make_task_env("PandaReach"))
+    _, weights = load_run(tmp_path).load_actor()
     assert set(weights) == {"live", "target", "average"}
     live, target, average = (weights[k]["module", "mlp", "0", "weight"] for k in ("live", "target", "average"))
     # ~75 actor updates: the target (tau 0.005) moved further from the start than the slower average

@@ -4,7 +4,6 @@ from pathlib import Path
 
 import pytest
 import torch
-from conftest import load_repo_script
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from torchrl_rlingua.evaluation import eval_round_seed
@@ -163,20 +162,20 @@ def test_a_resumed_run_continues_the_eval_rounds(tmp_path, monkeypatch):
 
 
 def test_hidden_sizes_reach_the_networks_and_the_diagnostics(tmp_path):
-    import sys
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    label_error = load_repo_script("benchmarks/label_error.py")
+    from torchrl_rlingua.train import load_run
+    from torchrl_rlingua.train.builders import make_networks
+
     load_script().main(["--total-steps", "100", "--eval-interval", "100", "--eval-episodes", "1",
                         "--learning-starts", "50", "--batch-size", "16", "--out", str(tmp_path), "--no-progress",
                         "--hidden", "64", "32", "--actor-hidden", "48"])
-    from torchrl_rlingua.envs import make_task_env
-    actor, components = label_error.load_run(tmp_path, make_task_env("PandaReach"))  # fails on a size mismatch
+    run = load_run(tmp_path)
+    actor, _ = run.load_actor()  # the critics too: the checkpoint fails to load on a size mismatch
 
     def widths(module):
         return [p.shape[-2] for name, p in module.named_parameters() if name.endswith("weight")]
 
     assert widths(actor) == [48, 3]
-    assert widths(components["loss"].qvalue_network) == [64, 32, 1]
+    assert widths(make_networks(run.config, run.make_env()).critic) == [64, 32, 1]
 
 
 def test_eval_average_is_evaluated_beside_the_live_actor_and_resumed(tmp_path):

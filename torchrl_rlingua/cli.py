@@ -120,6 +120,19 @@ def cmd_eval(args) -> int:
     return 0
 
 
+def cmd_report(args) -> int:
+    from .results import ExperimentError
+    from .results.report import run
+
+    try:
+        written = run(args)
+    except ExperimentError as err:
+        print(f"rlingua report: error: {err}", file=sys.stderr)
+        return 2
+    print(f"wrote {len(written)} files (summary.csv, INDEX.md, figures and tables under benchmarks/results/)")
+    return 0
+
+
 def cmd_controller(args) -> int:
     from .controllers.evaluate import main as evaluate_main
 
@@ -210,6 +223,13 @@ def build_parser() -> argparse.ArgumentParser:
                                                                              "when the run has one, else live)")
     ev.add_argument("--threads", type=int, default=1)
     ev.set_defaults(func=cmd_eval)
+
+    from .results.report import add_report_arguments
+
+    rp = sub.add_parser("report", help="the benchmark report: summary.csv, INDEX.md, figures and tables of the "
+                                       "experiments in benchmarks/experiments/")
+    add_report_arguments(rp)
+    rp.set_defaults(func=cmd_report)
 
     ct = sub.add_parser("controller", help="a controller alone in its task (success, where it fails)", add_help=False)
     ct.add_argument("rest", nargs=argparse.REMAINDER)

@@ -1,0 +1,145 @@
+"""Declared experiments (torchrl_rlingua.results): experiment files, per-run metrics, summary.csv, the sweep,
+and the migrated results in benchmarks/ (every command reproduces its run's config; no absolute paths)."""
+import csv
+import json
+import shlex
+
+import pytest
+from conftest import load_repo_script, write_experiment, write_run
+
+from torchrl_rlingua.results import ExperimentError, experiment_runs, load_experiment, load_experiments, run_metrics
+from torchrl_rlingua.results.report import COLUMNS, write_report
+from torchrl_rlingua.results.runs import stays_above, steps_to
+
+
+def summary(root):
+    with open(root / "benchmarks" / "results" / "summary.csv") as f:
+        return list(csv.DictReader(f))
+
+
+# -- metrics and summary.csv on synthetic runs ---------------------------------------------------------------
+
+
+def test_steps_to_and_stays_above_read_the_curve():
+    steps, values = [100, 200, 300, 400, 500], [0.5, 0.85, 0.7, 0.9, 0.95]
+    assert steps_to(steps, values, 0.8) == 200 and steps_to(steps, values, 0.9) == 400
+    assert stays_above(steps, values, 0.8) == 400  # dipped at 300
+    assert stays_above(steps, values, 0.96) is None and steps_to(steps, values, 0.96) is None
+    assert stays_above(steps, [0.9, 0.9, 0.1], 0.8) is None  # ends below
+
+
+def test_run_metrics_on_a_synthetic_run(tmp_path):
+    exp_path = write_experiment(tmp_path, "e", methods=["rlingua"], seeds=[3], budget=700)
+    run = write_run(tmp_path, "PandaReach", "e", "rlingua-s3", [0.1, 0.5, 0.82, 0.6, 0.91, 0.95, 0.93], live=[0.0] * 7)
+    (run / "run.json").write_text(json.dumps({"cpu": "Some CPU"}))
+    (run / "heldout.json").write_text(json.dumps({"step": 700, "heldout": {"live": {"success": 0.7},
+                                                                           "average": {"success": 0.88}}}))
+    record, = experiment_runs(load_experiment(exp_path), tmp_path / "benchmarks" / "results")
+    m = run_metrics(record)
+    assert m["final_success"] == 0.93 and m["best_success"] == 0.95 and m["budget"] == 700
+    assert m["last5_mean"] == pytest.approx((0.82 + 0.6 + 0.91 + 0.95 + 0.93) / 5)
+    assert m["steps_to_0.8"] == 300 and m["steps_to_0.9"] == 500 and m["last_step"] == 700
+    assert m["heldout_success"] == 0.88 and m["actor"] == "average"  # the averaged actor's, as the curve's
+    assert m["steps_per_s"] == 12.5 and m["cpu"] == "Some CPU" and m["finished"] is True
+
+
+def test_summary_csv_has_the_columns_and_a_row_per_run(tmp_path):
+    write_experiment(tmp_path, "a", seeds=[0, 1])
+    for seed in (0, 1):
+        write_run(tmp_path, "PandaReach", "a", f"rlingua-s{seed}", [0.5, 0.9])
+        write_run(tmp_path, "PandaReach", "a", f"td3-s{seed}", [0.1, 0.2])
+    write_run(tmp_path, "PandaReach", "a", "controller-s0", [0.96])
+    write_run(tmp_path, "PandaReach", "a", "controller-s1", [0.9])
+    write_experiment(tmp_path, "b", methods=["rlingua"], seeds=[1], report={"compare": ["a"]})
+    write_run(tmp_path, "PandaReach", "b", "rlingua-s1", [0.3, 0.4, 0.5], finished=False, budget=1000)
+    write_report(tmp_path, figures=False)
+    with open(tmp_path / "benchmarks" / "results" / "summary.csv") as f:
+        assert next(csv.reader(f)) == COLUMNS
+    rows = summary(tmp_path)
+    assert len(rows) == 7
+    by = {(r["experiment"], r["method"], r["seed"]): r for r in rows}
+    assert by[("a", "rlingua", "0")]["controller_success"] == "0.96"  # the same seed's controller run
+    assert by[("a", "rlingua", "1")]["steps_to_0.9"] == "200" and by[("a", "td3", "1")]["steps_to_0.8"] == ""
+    stopped = by[("b", "rlingua", "1")]
+    assert stopped["finished"] == "false" and stopped["last_step"] == "300" and stopped["budget"] == "1000"
+    assert stopped["controller_success"] == "0.9"  # from the compared experiment, same seed
+    assert stopped["final_success"] == "0.5" and stopped["last5_mean"] == "0.4"
+    assert by[("a", "controller", "1")]["final_success"] == "0.9"
+    index = (tmp_path / "benchmarks" / "results" / "INDEX.md").read_text()
+    assert "[a](../experiments/a.toml)" in index and "a label (6 runs)" in index and "b label (1 run, 1 stopped)" in index
+
+
+# -- experiment files ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("keys, where", [
+    ({"methods": ["rlingua", "sac"]}, "methods"),
+    ({"tasks": ["NoSuchTask"]}, "tasks"),
+    ({"budget": {"PandaPush": 100}}, "budget"),
+    ({"budget": 0}, "budget"),
+    ({"seeds": {"rlingua": [0]}}, "seeds"),
+    ({"seeds": [0, 0]}, "seeds"),
+    ({"overrides": {"lambda_labl": 5}}, "overrides.lambda_labl"),
+    ({"overrides": {"seed": 1}}, "overrides.seed"),
+    ({"overrides": {"gamma": "high"}}, "overrides.gamma"),
+    ({"colour": "red"}, "colour"),
+    ({"report": {"windows": ["9-1"]}}, "report.windows"),
+    ({"report": {"compare": ["x:sac"]}}, "report.compare"),
+    ({"preset": "missing.toml"}, "preset"),
+])
+def test_a_bad_experiment_file_is_a_one_line_error_naming_the_file_and_key(tmp_path, keys, where):
+    path = write_experiment(tmp_path, "bad", **keys)
+    with pytest.raises(ExperimentError) as err:
+        load_experiment(path, tmp_path)
+    message = str(err.value)
+    assert message.startswith(f"{path}: {where}: ") and "\n" not in message
+
+
+def test_a_missing_key_and_an_unknown_comparison_are_named(tmp_path):
+    path = write_experiment(tmp_path, "e")
+    path.write_text(path.read_text().replace('label = "e label"\n', ""))
+    with pytest.raises(ExperimentError, match=r"e\.toml: label: missing"):
+        load_experiment(path, tmp_path)
+    write_experiment(tmp_path, "e", report={"compare": ["ghost"]})
+    with pytest.raises(ExperimentError, match=r"e\.toml: report\.compare: no experiment 'ghost'"):
+        load_experiments(tmp_path / "benchmarks" / "experiments", tmp_path)
+
+
+def test_the_experiment_gives_each_run_its_train_flags(tmp_path):
+    from torchrl_rlingua.train import resolve
+    from torchrl_rlingua.train.config import config_parser, overrides_from_namespace
+
+    exp = load_experiment(write_experiment(
+        tmp_path, "e", tasks=["PandaReach", "PandaPush"], budget={"PandaReach": 300, "PandaPush": 2000},
+        seeds={"rlingua": [0, 1], "td3": [2], "controller": [0]},
+        overrides={"lambda_label": 5, "mix_episodes": True, "actor_hidden": [64, 64], "obs_norm": False}), tmp_path)
+    assert ("PandaPush", "td3", 2) in exp.runs() and ("PandaPush", "td3", 0) not in exp.runs() and len(exp.runs()) == 8
+    cfg = resolve(overrides_from_namespace(config_parser().parse_args(exp.train_flags("PandaPush", "td3", 2)))).config
+    assert (cfg.task, cfg.method, cfg.seed, cfg.total_steps, cfg.eval_interval) == ("PandaPush", "td3", 2, 2000, 100)
+    assert cfg.lambda_label == 5 and cfg.mix_episodes and cfg.actor_hidden == [64, 64] and not cfg.obs_norm
+    assert cfg.gamma == 0.975 and cfg.preset == "paper"  # the paper preset of the panda family
+
+
+# -- the sweep ------------------------------------------------------------------------------------------------
+
+
+def test_sweep_stops_resumes_and_records_each_invocation(tmp_path):
+    """Two invocations of the trainer (100 + 100 steps of PandaReach) and the controller alone."""
+    path = write_experiment(tmp_path, "tiny", methods=["rlingua", "controller"], seeds=[0], budget=200,
+                            eval_interval=100, eval_episodes=1,
+                            overrides={"learning_starts": 50, "batch_size": 16, "hidden": [32, 32]})
+    sweep = load_repo_script("benchmarks/sweep.py")
+    results = tmp_path / "results"
+    assert sweep.main([str(path), "--results", str(results), "--stop-after", "100", "--jobs", "1"]) == 0
+    run = results / "PandaReach" / "tiny" / "rlingua-s0"
+    assert not (run / "summary.json").exists() and (run / "checkpoint" / "manifest.json").exists()
+    assert json.loads((results / "PandaReach" / "tiny" / "controller-s0" / "summary.json").read_text())[
+        "final_success"] == 1.0
+    assert sweep.main([str(path), "--results", str(results), "--jobs", "1"]) == 0  # resumes and finishes
+    assert json.loads((run / "summary.json").read_text())["frames"] == 200
+    first, second = [shlex.split(line) for line in (run / "command.txt").read_text().splitlines()]
+    assert first[:2] == ["rlingua", "train"] and "--resume" not in first and second[-1] == "--resume"
+    assert first[first.index("--stop-after") + 1] == "100" and "--preset" in first
+    with open(run / "eval.csv") as f:
+        assert [r["step"] for r in csv.DictReader(f)] == ["0", "100", "200"]
+    assert sweep.main([str(path), "--results", str(results), "--seeds", "7"]) == 2  # not declared

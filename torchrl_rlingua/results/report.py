@@ -1,0 +1,498 @@
+"""``rlingua report``: the benchmark report, from the experiment files and their run folders.
+
+    rlingua report                                   # everything below, for every experiment
+    rlingua report --experiments push-40k-label5     # only these experiments' figures and tables
+    rlingua report --compare push-40k push-40k-label5 --tasks PandaPush   # side by side, one figure per task
+
+Writes, under ``benchmarks/results/``:
+
+* ``summary.csv``: one row per run of every experiment (see :data:`COLUMNS`);
+* ``INDEX.md``: the experiments (label, tasks, seeds, budget, what each showed, links);
+* ``<task>/<experiment>.png``: the paper's style: success vs env steps, the mean over seeds after a
+  debiased exponential moving average (smoothing 0.95), a min–max band across seeds, the unsmoothed
+  mean dotted (EMA lags on short curves), the controller alone as a dashed line; the experiment's
+  ``report.compare`` runs join it;
+* ``<task>/<experiment>.md``: per curve the env steps to each threshold (median [min, max] over seeds;
+  ">B" where no seed got there within its budget B), the first step from which the curve stays above
+  the first threshold, the final, last-five-mean and best evals (medians), the steps ratio against
+  TD3; each seed's mean eval per ``report.windows`` stretch; the held-out figures; each run's command.
+
+An --eval-average run gives two curves, its averaged actor's and its live actor's (" (live actor)");
+a run stopped before its budget is reported up to its last checkpoint, labelled " (stopped)"
+(``--finished-only`` leaves such runs out of the figures and tables; summary.csv always lists them).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+from .experiments import Compare, Experiment, ExperimentError, load_experiments, parse_window
+from .runs import (HELD_EVALS, LIVE, RunRecord, experiment_runs, experiments_dir, repo_root, results_dir,
+                   run_metrics, stays_above, steps_to)
+
+LIVE_ACTOR = " (live actor)"
+AVERAGED_ACTOR = " (averaged actor)"
+STOPPED = " (stopped)"
+COLUMNS = ["experiment", "task", "method", "seed", "budget", "final_success", "last5_mean", "best_success",
+           "steps_to_0.8", "steps_to_0.9", "heldout_success", "controller_success", "steps_per_s", "cpu",
+           "last_step", "finished", "actor"]
+#: What the summary.csv columns mean (also in INDEX.md).
+COLUMN_DOCS = {
+    "budget": "the run's total_steps", "final_success": "the last eval (50 or 20 deterministic episodes)",
+    "last5_mean": f"mean of the last {HELD_EVALS} evals", "best_success": "the best eval",
+    "steps_to_0.8": "env steps of the first eval >= 0.8 (empty: never)", "steps_to_0.9": "the same for 0.9",
+    "heldout_success": "held-out success of the final weights (heldout.json; empty: not measured)",
+    "controller_success": "the controller alone on the task (this experiment's controller runs, else a compared "
+                          "experiment's, else any experiment's on the task; the same seed where there is one)",
+    "steps_per_s": "env steps per second of the run's last invocation (summary.json)",
+    "cpu": "the CPU it ran on (run.json; empty: not recorded)",
+    "last_step": "env steps of the last eval (below budget: a stopped run)",
+    "finished": "whether the run reached its budget", "actor": "the actor the success columns describe: average "
+                                                               "(--eval-average) or live"}
+
+
+@dataclass
+class Series:
+    """One curve of a figure: a method of an experiment over its seeds."""
+
+    label: str
+    experiment: str
+    method: str
+    curves: dict = field(default_factory=dict)  # seed -> (steps, values)
+    budgets: dict = field(default_factory=dict)  # seed -> budget
+
+    @property
+    def controller(self) -> bool:
+        return self.method == "controller"
+
+
+def ema(values: list[float], smoothing: float = 0.95) -> list[float]:
+    """TensorBoard-style debiased exponential moving average."""
+    out, last, weight = [], 0.0, 0.0
+    for v in values:
+        last = smoothing * last + (1 - smoothing) * v
+        weight = smoothing * weight + (1 - smoothing)
+        out.append(last / weight)
+    return out
+
+
+def series_of(parts: list[tuple[Experiment, Optional[tuple]]], records: dict[str, list[RunRecord]],
+              finished_only: bool = False) -> list[Series]:
+    """The curves of a figure: each (experiment, methods or None) in turn, its runs grouped by method,
+    stopped or not, averaged or live actor. One controller line per figure (the first found)."""
+    out: dict[tuple, Series] = {}
+    for exp, methods in parts:
+        for r in records.get(exp.name, []):
+            if methods and r.method not in methods:
+                continue
+            if finished_only and not r.finished:
+                continue
+            stopped = STOPPED if (r.method != "controller" and not r.finished) else ""
+            columns = [("success", AVERAGED_ACTOR), (LIVE, LIVE_ACTOR)] if r.averaged else [("success", "")]
+            for column, suffix in columns:
+                key = (exp.name, r.method, suffix, stopped)
+                if key not in out:
+                    out[key] = Series(exp.method_label(r.method) + suffix + stopped, exp.name, r.method)
+                steps, values = r.curve(column)
+                out[key].curves[r.seed] = (steps, values)
+                out[key].budgets[r.seed] = r.config.total_steps if r.config is not None else steps[-1]
+    series, seen_controller = [], False
+    for s in out.values():
+        if s.controller:
+            if seen_controller:
+                continue
+            seen_controller = True
+        series.append(s)
+    labels = [s.label for s in series]
+    for s in series:  # the same text from two experiments: say which is which
+        if labels.count(s.label) > 1:
+            s.label += f" [{s.experiment}]"
+    return series
+
+
+# -- figures -----------------------------------------------------------------------------------------
+
+
+def plot(title: str, series: list[Series], out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.8 + 0.17 * len(series)))  # room for the legend below the axes
+    for s in series:
+        if s.controller:
+            mean = statistics.mean(c[1][0] for c in s.curves.values())
+            ax.axhline(mean, color="k", linestyle="--", label=f"{s.label} ({mean:.2f})")
+            continue
+        length = min(len(steps) for steps, _ in s.curves.values())
+        steps = list(s.curves.values())[0][0][:length]
+        smoothed = [ema(v[:length]) for _, v in s.curves.values()]
+        mean = [statistics.mean(col) for col in zip(*smoothed)]
+        low = [min(col) for col in zip(*smoothed)]
+        high = [max(col) for col in zip(*smoothed)]
+        n = len(s.curves)
+        line, = ax.plot(steps, mean, label=f"{s.label} ({n} seed{'s' if n > 1 else ''})")
+        ax.fill_between(steps, low, high, alpha=0.2, color=line.get_color())
+        raw = [statistics.mean(col) for col in zip(*(v[:length] for _, v in s.curves.values()))]
+        ax.plot(steps, raw, color=line.get_color(), linewidth=0.8, alpha=0.5, linestyle=":")
+    ax.set(title=title, xlabel="env steps", ylabel="eval success rate", ylim=(-0.02, 1.02))
+    ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(
+        lambda x, _: f"{x / 1000:g}k" if abs(x) >= 1000 else f"{x:g}"))
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=7, frameon=False)  # never over a curve
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+# -- tables ------------------------------------------------------------------------------------------
+
+
+def fmt_steps(values: list[Optional[int]], budgets: list[int]) -> tuple[str, Optional[float]]:
+    """"median [min, max]" over seeds; ">budget" when no seed got there (">lo–hi" if their budgets differ)."""
+    reached = [v for v in values if v is not None]
+    if not reached:
+        low, high = min(budgets), max(budgets)
+        return (f">{high}" if low == high else f">{low}–{high}"), None
+    if len(reached) < len(values):
+        return f"{len(reached)}/{len(values)} seeds: median of those {statistics.median(reached):.0f}", None
+    med = statistics.median(reached)
+    return f"{med:.0f} [{min(reached)}, {max(reached)}]", med
+
+
+def table_header(thresholds) -> list[str]:
+    cells = " | ".join(f"steps to {t}" for t in thresholds)
+    return [f"| task | method | {cells} | stays ≥ {thresholds[0]} from | final success (median) "
+            f"| mean of last {HELD_EVALS} evals (median) | best eval (median) "
+            f"| steps-to-{thresholds[0]} ratio vs TD3 | seeds |",
+            "|---|---|" + "---|" * (len(thresholds) + 6)]
+
+
+def table_rows(task: str, series: list[Series], thresholds=(0.8, 0.9)) -> list[str]:
+    """One row per curve: steps to each threshold, where it stays above the first, final / held / best
+    success, the ratio of its median steps to the first threshold against TD3's."""
+    dashes = " | ".join("–" for _ in thresholds)
+    td3 = next((s for s in series if s.method == "td3" and not s.label.endswith((STOPPED, LIVE_ACTOR))), None)
+    td3_median = None
+    if td3 is not None:
+        td3_median = fmt_steps([steps_to(*c, thresholds[0]) for c in td3.curves.values()],
+                               list(td3.budgets.values()))[1]
+    rows = []
+    for s in series:
+        if s.controller:
+            values = [c[1][0] for c in s.curves.values()]
+            rows.append(f"| {task} | {s.label} | {dashes} | – | {statistics.median(values):.2f} | – | – | – "
+                        f"| {len(values)} |")
+            continue
+        budgets = list(s.budgets.values())
+        cells, median = [], None
+        for i, level in enumerate(thresholds):
+            text, med = fmt_steps([steps_to(*c, level) for c in s.curves.values()], budgets)
+            cells.append(text)
+            median = med if i == 0 else median
+        held = fmt_steps([stays_above(*c, thresholds[0]) for c in s.curves.values()], budgets)[0]
+        final = statistics.median(v[-1] for _, v in s.curves.values())
+        last = statistics.median(statistics.mean(v[-HELD_EVALS:]) for _, v in s.curves.values())
+        best = statistics.median(max(v) for _, v in s.curves.values())
+        ratio = "–"
+        if td3 is not None and s is not td3 and s.method != "td3":
+            if median is not None and td3_median:
+                ratio = f"{median / td3_median:.2f}"
+            elif median is not None:
+                ratio = f"< {median / max(td3.budgets.values()):.2f} (TD3 never reached {thresholds[0]})"
+        rows.append(f"| {task} | {s.label} | {' | '.join(cells)} | {held} | {final:.2f} | {last:.2f} | {best:.2f} "
+                    f"| {ratio} | {len(s.curves)} |")
+    return rows
+
+
+def window_mean(curve: tuple[list[int], list[float]], low: int, high: int) -> Optional[float]:
+    inside = [v for s, v in zip(*curve) if low <= s <= high]
+    return statistics.mean(inside) if inside else None
+
+
+def window_rows(task: str, series: list[Series], windows) -> list[str]:
+    """One row per curve: each seed's mean eval per window, "0.72/0.81/0.73" (seeds ascending; "–" no evals)."""
+    rows = []
+    for s in series:
+        if s.controller:
+            continue
+        cells = []
+        for low, high in windows:
+            means = [window_mean(s.curves[seed], low, high) for seed in sorted(s.curves)]
+            cells.append("/".join("–" if m is None else f"{m:.2f}" for m in means))
+        rows.append(f"| {task} | {s.label} | {' | '.join(cells)} | {len(s.curves)} |")
+    return rows
+
+
+def heldout_rows(records: list[RunRecord]) -> list[str]:
+    rows = []
+    for r in records:
+        if not r.heldout:
+            continue
+        entries = [*r.heldout.get("earlier", []), {"step": r.heldout.get("step"), "heldout": r.heldout["heldout"]}]
+        for entry in entries:
+            sets = entry["heldout"]
+            cells = [f"{sets[k]['success']:.3f}" if k in sets else "–" for k in ("live", "target", "average")]
+            episodes = max(v.get("episodes", 0) for v in sets.values())
+            rows.append(f"| {r.path.parent.name}/{r.path.name} | {entry.get('step')} | {' | '.join(cells)} "
+                        f"| {episodes} |")
+    return rows
+
+
+def command_lines(root: Path, records: list[RunRecord]) -> list[str]:
+    lines = []
+    for r in records:
+        cmd = r.path / "command.txt"
+        if cmd.exists():
+            lines += [f"    {line}" for line in cmd.read_text().splitlines() if line.strip()]
+    return lines
+
+
+def markdown(title: str, exps: list[Experiment], task: str, series: list[Series], records: list[RunRecord],
+             root: Path, thresholds, windows) -> str:
+    lead = exps[0]
+    text = [f"# {title}", "", "Generated by `rlingua report` from the experiment files and run folders; do not edit.", ""]
+    for exp in exps:
+        text += [f"**{exp.name}** ([experiment file](../../experiments/{exp.name}.toml)): {exp.label}. "
+                 f"{exp.description}", ""]
+        if exp.finding:
+            text += [f"What it showed: {exp.finding}", ""]
+    text += [*table_header(thresholds), *table_rows(task, series, thresholds), ""]
+    if windows:
+        text += ["Each seed's mean eval per window of env steps (seeds in ascending order):", "",
+                 "| task | method | " + " | ".join(f"mean eval {lo}–{hi}" for lo, hi in windows) + " | seeds |",
+                 "|---|---|" + "---|" * (len(windows) + 1), *window_rows(task, series, windows), ""]
+    held = heldout_rows(records)
+    if held:
+        sources = sorted({r.heldout.get("source", "rlingua eval") for r in records if r.heldout})
+        text += ["Held-out success of the checkpointed weights (`rlingua eval RUN --episodes 200`: eval rounds "
+                 "1000, 1001, ... of the run's seed, 50 episodes each, which no training-time eval uses):", "",
+                 "| run | step | live | TD3 target | averaged | episodes |", "|---|---|---|---|---|---|", *held, "",
+                 "Source: " + "; ".join(sources), ""]
+    notes = [n for exp in exps for n in exp.notes]
+    if notes:
+        text += ["Notes:", "", *[f"* {n}" for n in notes], ""]
+    commands = command_lines(root, records)
+    if commands:
+        text += ["Commands, one block per run (each run's `command.txt`; the controller alone: "
+                 f"`python benchmarks/sweep.py {lead.name} --methods controller`):", "", *commands, ""]
+    return "\n".join(text)
+
+
+# -- summary.csv and INDEX.md ---------------------------------------------------------------------------
+
+
+def controller_success(record: RunRecord, exp: Experiment, experiments: dict[str, Experiment],
+                       records: dict[str, list[RunRecord]]) -> Optional[float]:
+    """The controller alone on the run's task: from this experiment, else a compared one, else any
+    experiment on the task (by name); the same seed where it has one, else the mean over its seeds."""
+    order = [exp.name, *(c.experiment for c in exp.compare)]
+    order += sorted(n for n, e in experiments.items() if record.task in e.tasks and n not in order)
+    for name in order:
+        runs = [r for r in records.get(name, []) if r.method == "controller" and r.task == record.task]
+        if runs:
+            same = [r for r in runs if r.seed == record.seed]
+            chosen = same or runs
+            return statistics.mean(r.curve()[1][-1] for r in chosen)
+    return None
+
+
+def fmt_cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{round(value, 4):g}"
+    return str(value)
+
+
+def summary_rows(experiments: dict[str, Experiment], records: dict[str, list[RunRecord]]) -> list[dict]:
+    rows = []
+    for name, exp in experiments.items():
+        for r in records.get(name, []):
+            m = run_metrics(r)
+            if r.method != "controller":
+                m["controller_success"] = controller_success(r, exp, experiments, records)
+            rows.append({"experiment": name, "task": r.task, "method": r.method, "seed": r.seed,
+                         **{k: m.get(k) for k in COLUMNS if k not in ("experiment", "task", "method", "seed")}})
+    return sorted(rows, key=lambda row: (row["experiment"], row["task"], row["method"], row["seed"]))
+
+
+def write_summary(path: Path, rows: list[dict]) -> Path:
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(COLUMNS)
+        for row in rows:
+            writer.writerow([fmt_cell(row[c]) for c in COLUMNS])
+    return path
+
+
+def _budget_text(exp: Experiment) -> str:
+    values = sorted(set(exp.budget.values()))
+    if len(values) == 1:
+        return f"{values[0]:,}".replace(",", " ")
+    return ", ".join(f"{t} {b:,}".replace(",", " ") for t, b in exp.budget.items())
+
+
+def _seeds_text(exp: Experiment) -> str:
+    distinct = {tuple(v) for v in exp.seeds.values()}
+    if len(distinct) == 1:
+        return ", ".join(map(str, next(iter(distinct))))
+    return "; ".join(f"{m} {', '.join(map(str, s))}" for m, s in exp.seeds.items())
+
+
+def index_markdown(root: Path, experiments: dict[str, Experiment], records: dict[str, list[RunRecord]]) -> str:
+    results = results_dir(root)
+    from ..tasks import task_names
+
+    registered = list(task_names())
+    tasks = sorted({t for exp in experiments.values() for t in exp.tasks},
+                   key=lambda t: (registered.index(t) if t in registered else len(registered), t))
+    n_runs = sum(len(v) for v in records.values())
+    text = ["# Benchmark results", "",
+            "Generated by `rlingua report` from `benchmarks/experiments/*.toml` and the run folders "
+            "`benchmarks/results/<task>/<experiment>/<method>-s<seed>/`; do not edit. How to declare and run an "
+            "experiment: [benchmarks/README.md](../README.md).", "",
+            f"{len(experiments)} experiments, {n_runs} runs. One row per run, with its figures, in "
+            "[summary.csv](summary.csv):", ""]
+    text += [f"* `{c}`: {COLUMN_DOCS[c]}" for c in COLUMNS if c in COLUMN_DOCS]
+    text += [""]
+    for task in tasks:
+        text += [f"## {task}", "", "| experiment | label | seeds | budget | what it showed | figure, table |",
+                 "|---|---|---|---|---|---|"]
+        for exp in sorted((e for e in experiments.values() if task in e.tasks),
+                          key=lambda e: (e.budget[task], e.date, e.name)):
+            have = [r for r in records.get(exp.name, []) if r.task == task]
+            links = (f"[png]({task}/{exp.name}.png), [md]({task}/{exp.name}.md)"
+                     if (results / task / f"{exp.name}.png").exists() else "–")
+            stopped = sum(1 for r in have if not r.finished and r.method != "controller")
+            runs = f"{len(have)} run{'s' if len(have) != 1 else ''}" + (f", {stopped} stopped" if stopped else "")
+            text.append(f"| [{exp.name}](../experiments/{exp.name}.toml) | {exp.label} ({runs}) | {_seeds_text(exp)} "
+                        f"| {_budget_text(exp)} | {exp.finding or '–'} | {links} |")
+        text.append("")
+    extra = [("free_success.md", "the do-nothing floor: zero-action eval success per task "
+                                 "(`python benchmarks/free_success.py`)"),
+             ("speed.json", "`benchmarks/speed.py` on an AMX Xeon (env steps/s against stable-baselines3)"),
+             ("speed_epyc_avx2.json", "`benchmarks/speed.py` on an AVX2-only AMD EPYC")]
+    present = [(f, what) for f, what in extra if (results / f).exists()]
+    if present:
+        text += ["## Other measurements", "", *[f"* [{f}]({f}): {what}" for f, what in present], ""]
+    moved = [(src, exp.name) for exp in experiments.values() for src in exp.migrated_from]
+    if moved:
+        text += ["## Where the earlier result folders went", "", "| earlier folder (and method tag) | experiment |",
+                 "|---|---|", *[f"| {src} | [{name}](../experiments/{name}.toml) |" for src, name in sorted(moved)], ""]
+    return "\n".join(text)
+
+
+# -- the command ------------------------------------------------------------------------------------
+
+
+def _figure(root, title, exps, parts, task, records, thresholds, windows, finished_only, stem, figures=True):
+    results = results_dir(root)
+    series = series_of(parts, records, finished_only)
+    task_records = [r for exp, methods in parts for r in records.get(exp.name, [])
+                    if r.task == task and (not methods or r.method in methods)]
+    if not series:
+        return []
+    out = []
+    if figures:
+        out.append(plot(title, series, results / task / f"{stem}.png"))
+    md = results / task / f"{stem}.md"
+    md.parent.mkdir(parents=True, exist_ok=True)
+    md.write_text(markdown(title, exps, task, series, task_records, root, thresholds, windows))
+    return out + [md]
+
+
+def write_report(root: str | Path | None = None, *, experiments: Optional[list[str]] = None,
+                 tasks: Optional[list[str]] = None, compare: Optional[list[str]] = None,
+                 windows=None, thresholds=None, finished_only: bool = False, figures: bool = True) -> list[Path]:
+    """Regenerate summary.csv and INDEX.md, and the figures and tables of ``experiments`` (default: all)
+    on ``tasks`` (default: theirs); with ``compare``, one figure per task of those experiments side by
+    side instead of each one's own. Returns the files written."""
+    root = repo_root(root)
+    exps = load_experiments(experiments_dir(root), root)
+    results = results_dir(root)
+    records = {name: experiment_runs(exp, results) for name, exp in exps.items()}
+    results.mkdir(parents=True, exist_ok=True)
+    written = [write_summary(results / "summary.csv", summary_rows(exps, records))]
+    for name in [*(experiments or []), *(Compare.parse(c).experiment for c in compare or [])]:
+        if name not in exps:
+            raise ExperimentError(f"{experiments_dir(root) / (name + '.toml')}: no such experiment "
+                                  f"(known: {', '.join(exps)})")
+    if compare:
+        entries = [Compare.parse(c) for c in compare]
+        chosen = [exps[c.experiment] for c in entries]
+        parts = [(exps[c.experiment], c.methods) for c in entries]
+        stem = "+".join(c.experiment for c in entries)
+        for task in dict.fromkeys(t for e in chosen for t in e.tasks):
+            if tasks and task not in tasks:
+                continue
+            written += _figure(root, f"{task}: {' vs '.join(c.experiment for c in entries)}", chosen, parts, task,
+                               records, thresholds or chosen[0].thresholds, windows or chosen[0].windows,
+                               finished_only, stem, figures)
+    else:
+        for name in experiments or list(exps):
+            exp = exps[name]
+            parts = [(exp, None), *((exps[c.experiment], c.methods) for c in exp.compare)]
+            for task in exp.tasks:
+                if tasks and task not in tasks:
+                    continue
+                written += _figure(root, f"{task}: {exp.name}", [exp], parts, task, records,
+                                   thresholds or exp.thresholds, windows or exp.windows, finished_only, exp.name,
+                                   figures)
+    (results / "INDEX.md").write_text(index_markdown(root, exps, records))
+    return written + [results / "INDEX.md"]
+
+
+def _window(text: str):
+    try:
+        return parse_window(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def add_report_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--experiments", nargs="+", metavar="NAME", help="only these experiments' figures and tables "
+                                                                    "(summary.csv and INDEX.md always cover all)")
+    p.add_argument("--tasks", nargs="+", metavar="TASK", help="only these tasks' figures and tables")
+    p.add_argument("--compare", nargs="+", metavar="NAME[:METHOD,...]",
+                   help="one figure and table per task with these experiments side by side "
+                        "(<task>/<A>+<B>.png), e.g. push-40k-label5 push-40k:td3,controller")
+    p.add_argument("--windows", nargs="+", type=_window, metavar="LOW-HIGH",
+                   help="each seed's mean eval over these stretches of env steps (default: the experiment's)")
+    p.add_argument("--thresholds", nargs="+", type=float, metavar="SUCCESS",
+                   help="success levels of the steps-to columns (default: the experiment's, else 0.8 0.9)")
+    p.add_argument("--finished-only", action="store_true", help="leave runs stopped before their budget out of "
+                                                                "the figures and tables")
+    p.add_argument("--no-figures", action="store_true", help="tables, summary.csv and INDEX.md only")
+    p.add_argument("--root", help="the repository (default: the current directory)")
+
+
+def run(args: argparse.Namespace) -> list[Path]:
+    return write_report(args.root, experiments=args.experiments, tasks=args.tasks, compare=args.compare,
+                        windows=args.windows, thresholds=args.thresholds, finished_only=args.finished_only,
+                        figures=not args.no_figures)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="rlingua report", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_report_arguments(p)
+    args = p.parse_args(argv)
+    try:
+        written = run(args)
+    except ExperimentError as err:
+        print(f"rlingua report: error: {err}", file=sys.stderr)
+        return 2
+    print(f"wrote {len(written)} files under {results_dir(repo_root(args.root))}")
+    return 0
