@@ -37,7 +37,8 @@ def test_rows_give_steps_to_threshold_held_level_and_ratio_with_labels_from_the_
     results = tmp_path / "benchmarks" / "results"
     assert (results / "PandaReach" / "ablation.png").exists() and (results / "PandaReach" / "base.png").exists()
     # The label is the experiment file's: change it and the table follows.
-    write_experiment(tmp_path, "ablation", label="renamed", methods=["rlingua"], seeds=[0], report={"compare": ["base"]})
+    write_experiment(tmp_path, "ablation", label="renamed", methods=["rlingua"], seeds=[0],
+                     report={"compare": ["base"]})
     write_report(tmp_path, experiments=["ablation"], figures=False)
     assert "renamed" in table(tmp_path, "PandaReach", "ablation") and "the ablation" not in table(
         tmp_path, "PandaReach", "ablation")
@@ -132,7 +133,8 @@ def test_stopped_runs_are_labelled_and_left_out_with_finished_only(tmp_path):
     write_report(tmp_path, figures=False)
     rows = table(tmp_path, "PandaReach", "e")
     averaged = rows["e label (averaged actor) (stopped)"]
-    assert averaged[2] == ">1000" and averaged[5] == "0.30" and rows["e label (live actor) (stopped)"][5] == "0.20"
+    assert averaged[2] == ">200" and averaged[5] == "0.30"  # not within the steps it ran
+    assert rows["e label (live actor) (stopped)"][5] == "0.20"
     write_report(tmp_path, figures=False, finished_only=True)
     assert list(table(tmp_path, "PandaReach", "e")) == ["e label"]
 

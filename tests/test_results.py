@@ -3,13 +3,17 @@ and the migrated results in benchmarks/ (every command reproduces its run's conf
 import csv
 import json
 import shlex
+import tomllib
+from pathlib import Path
 
 import pytest
-from conftest import load_repo_script, write_experiment, write_run
+from conftest import ROOT, load_repo_script, write_experiment, write_run
 
 from torchrl_rlingua.results import ExperimentError, experiment_runs, load_experiment, load_experiments, run_metrics
 from torchrl_rlingua.results.report import COLUMNS, write_report
-from torchrl_rlingua.results.runs import stays_above, steps_to
+from torchrl_rlingua.results.runs import stays_above, steps_to, undeclared_runs
+
+RESULTS = ROOT / "benchmarks" / "results"
 
 
 def summary(root):
@@ -66,7 +70,8 @@ def test_summary_csv_has_the_columns_and_a_row_per_run(tmp_path):
     assert stopped["final_success"] == "0.5" and stopped["last5_mean"] == "0.4"
     assert by[("a", "controller", "1")]["final_success"] == "0.9"
     index = (tmp_path / "benchmarks" / "results" / "INDEX.md").read_text()
-    assert "[a](../experiments/a.toml)" in index and "a label (6 runs)" in index and "b label (1 run, 1 stopped)" in index
+    assert "[a](../experiments/a.toml)" in index and "a label (6 runs)" in index
+    assert "b label (1 run, 1 stopped)" in index
 
 
 # -- experiment files ---------------------------------------------------------------------------------------
@@ -143,3 +148,70 @@ def test_sweep_stops_resumes_and_records_each_invocation(tmp_path):
     with open(run / "eval.csv") as f:
         assert [r["step"] for r in csv.DictReader(f)] == ["0", "100", "200"]
     assert sweep.main([str(path), "--results", str(results), "--seeds", "7"]) == 2  # not declared
+
+
+# -- the migrated results ---------------------------------------------------------------------------------------
+
+
+def migration():
+    return load_repo_script("tools/migrate_results.py")
+
+
+def test_every_migrated_command_reproduces_its_runs_config_and_the_check_can_fail(tmp_path):
+    tool = migration()
+    result = tool.migrate(ROOT, check_only=True, log=lambda *_: None)  # raises on any mismatch
+    assert result["runs"] >= 165 and result["trained"] >= 131 and result["moved"] == 0
+    # The check fails on a command that trains something else than its config.json says.
+    run = next(RESULTS.glob("PandaPush/push-40k-label5/rlingua-s0"))
+    config = json.loads((run / "config.json").read_text())
+    line = (run / "command.txt").read_text().splitlines()[0]
+    assert tool.mismatches(tool.resolve_line(line), config) == []
+    wrong = tool.mismatches(tool.resolve_line(line.replace("--lambda-label 5", "--lambda-label 1")), config)
+    assert wrong == ["lambda_label: command gives 1.0, config.json has 5.0"]
+    assert tool.mismatches(tool.resolve_line(line), {**config, "gamma": 0.99}) == [
+        "gamma: command gives 0.975, config.json has 0.99"]
+    assert tool.mismatches(tool.resolve_line(line), {**config, "new_knob": 1}) == [
+        "new_knob: config.json has 1, and rlingua train has no such setting"]
+
+
+def test_the_old_command_line_becomes_todays_without_resume():
+    tool = migration()
+    old = ("/work/main/examples/train_rlingua.py --task PandaSlide --seed 2 --total-steps 200000 --out "
+           "benchmarks/results_slide/PandaSlide/rlingua-label5-avg-s2 --no-progress --threads 1 --lambda-label 5 "
+           "--stop-after 60000 --resume")
+    new, = tool.new_command_lines([old], "benchmarks/results/PandaSlide/x/rlingua-s2", stopped_at=120000)
+    assert new == ("python -m torchrl_rlingua train --preset paper --task PandaSlide --seed 2 --total-steps 200000 "
+                   "--out benchmarks/results/PandaSlide/x/rlingua-s2 --no-progress --threads 1 --lambda-label 5 "
+                   "--stop-after 120000")
+    finished, = tool.new_command_lines([old], "o", stopped_at=None)
+    assert "--stop-after" not in finished and "--resume" not in finished
+
+
+def test_no_recorded_command_holds_an_absolute_path():
+    commands = sorted(RESULTS.rglob("command.txt"))
+    assert len(commands) >= 165
+    for path in commands:
+        for line in path.read_text().splitlines():
+            assert not any(tok.startswith("/") or "/work/" in tok for tok in shlex.split(line)), f"{path}: {line}"
+
+
+def test_every_result_folder_a_preset_cites_exists():
+    presets = sorted((ROOT / "torchrl_rlingua" / "train" / "presets").glob("*.toml"))
+    cited = [p for preset in presets for section in tomllib.loads(preset.read_text()).values()
+             for p in section.get("results", [])]
+    assert len(cited) >= 10
+    for path in cited:
+        assert (ROOT / path).is_dir(), f"{path} (cited by a preset) does not exist"
+        assert load_experiment(ROOT / "benchmarks" / "experiments" / f"{Path(path).name}.toml", ROOT)
+
+
+def test_every_run_folder_belongs_to_an_experiment_that_declares_it():
+    experiments = load_experiments(ROOT / "benchmarks" / "experiments", ROOT)
+    assert len(experiments) >= 48
+    names = {p.name for task in RESULTS.iterdir() if task.is_dir() for p in task.iterdir() if p.is_dir()}
+    assert names <= set(experiments), f"result folders of no experiment: {sorted(names - set(experiments))}"
+    for exp in experiments.values():
+        assert not undeclared_runs(exp, RESULTS), exp.name
+    assert not list((ROOT / "benchmarks").glob("results_*")), "an old result folder is left"
+    rows = summary(ROOT)
+    assert len(rows) == sum(len(experiment_runs(e, RESULTS)) for e in experiments.values())
