@@ -3,6 +3,7 @@ and the migrated results in benchmarks/ (every command reproduces its run's conf
 import csv
 import json
 import shlex
+import shutil
 import tomllib
 from pathlib import Path
 
@@ -215,3 +216,25 @@ def test_every_run_folder_belongs_to_an_experiment_that_declares_it():
     assert not list((ROOT / "benchmarks").glob("results_*")), "an old result folder is left"
     rows = summary(ROOT)
     assert len(rows) == sum(len(experiment_runs(e, RESULTS)) for e in experiments.values())
+
+
+def test_a_run_copied_again_with_its_final_files_gets_its_command_updated(tmp_path):
+    """The re-run of the migration on a run that was still training when migrated (no training here)."""
+    tool = migration()
+    migrated = RESULTS / "push_button" / "rlbench-50k-label5-avg-actor512" / "rlingua-s0"
+    dest = tmp_path / "benchmarks" / "results" / "push_button" / "x" / "rlingua-s0"
+    dest.parent.mkdir(parents=True)
+    shutil.copytree(migrated, dest)
+    assert tool.migrate_command(tmp_path, dest) is True  # the --out of its new home
+    assert "--stop-after" in (dest / "command.txt").read_text() and tool.check_run(dest) == []
+    src = tmp_path / "benchmarks" / "results_rlbench" / "push_button" / "rlingua-label5-avg-actor512-s0"
+    src.mkdir(parents=True)
+    progress = json.loads((dest / "progress.json").read_text())
+    progress["evals"].append({**progress["evals"][-1], "step": 50000})
+    (src / "progress.json").write_text(json.dumps(progress))
+    (src / "summary.json").write_text(json.dumps({"final_success": 1.0, "finished": True}))
+    assert tool.move(tmp_path, src, dest, use_git=False) == "updated from a newer copy" and not src.exists()
+    assert tool.migrate_command(tmp_path, dest) is True and tool.migrate_command(tmp_path, dest) is False
+    line, = (dest / "command.txt").read_text().splitlines()
+    assert "--stop-after" not in line and line.endswith("--actor-hidden 512 512 512") and tool.check_run(dest) == []
+    assert (dest / "command.old.txt").read_text() == (migrated / "command.old.txt").read_text()

@@ -115,8 +115,8 @@ SPECS = [
     Spec("push-20k", "results", "", ("PandaPush",), "paper settings",
          "RLingua, TD3+HER and the controller alone on PandaPush, 20 000 env steps, eval every 1 000 steps over 50 "
          "episodes; the first benchmark sweep.",
-         "neither reaches 0.8 in 20 000 steps: RLingua final 0.46 (best 0.50), TD3+HER 0.10 (best 0.16); "
-         "the controller alone 1.00",
+         "neither reaches 0.8 in 20 000 steps: medians over the seeds, RLingua final 0.46 (best 0.50), TD3+HER "
+         "0.10 (best 0.16); the controller alone 1.00",
          (OLD_SCRIPT, PRE_RELABEL, UNSEEDED, ONE_EVAL_STREAM, OLD_CONTROLLER), controllers=True),
     Spec("push-20k-critic", "results", "+critic_ctrl", ("PandaPush",),
          "RLingua, critic also on R_LLM (--critic-uses-controller-data)",
@@ -634,8 +634,6 @@ def move(root: Path, src: Path, dest: Path, use_git: bool) -> str:
             target = dest / path.relative_to(src)
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(path, target)
-    if (src / "command.txt").exists():  # a re-copied old command: migrate it again
-        (dest / "command.old.txt").unlink(missing_ok=True)
     if use_git:
         git(root, "rm", "-r", "-q", "--cached", "--ignore-unmatch", str(src.relative_to(root)))
     shutil.rmtree(src)
@@ -652,21 +650,37 @@ def stopped_at(run: Path) -> int | None:
     return int(evals[-1]["step"]) if evals else None
 
 
+def _lines(path: Path) -> list[str]:
+    return [line for line in path.read_text().splitlines() if line.strip()] if path.exists() else []
+
+
 def old_script_command(run: Path) -> bool:
     """Whether the run's command.txt is still the old script's line (not migrated yet)."""
-    lines = [line for line in (run / "command.txt").read_text().splitlines() if line.strip()]
+    lines = _lines(run / "command.txt")
     return bool(lines) and command_args(lines[0])[1]
 
 
 def migrate_command(root: Path, run: Path) -> bool:
-    """Rewrite an old script's command.txt (keeping it in command.old.txt); False if there is none."""
-    if not (run / "config.json").exists() or not old_script_command(run):
+    """Write command.txt from the old script's line (command.txt if not migrated yet, else command.old.txt,
+    which keeps it): the same every time for the same run folder, so a run copied in again with a later
+    state gets its command (``--stop-after``) updated. A command the trainer recorded itself is left alone.
+    Returns whether a file changed."""
+    if not (run / "config.json").exists():
         return False
-    original = (run / "command.txt").read_text().splitlines()
-    (run / "command.old.txt").write_text("\n".join(original) + "\n")
+    if old_script_command(run):
+        original = _lines(run / "command.txt")
+    elif _lines(run / "command.old.txt") and command_args(_lines(run / "command.old.txt")[0])[1]:
+        original = _lines(run / "command.old.txt")
+    else:
+        return False
     lines = new_command_lines(original, str(run.relative_to(root)), stopped_at(run))
-    (run / "command.txt").write_text("\n".join(lines) + "\n")
-    return True
+    changed = False
+    for name, text in (("command.old.txt", original), ("command.txt", lines)):
+        content = "\n".join(text) + "\n"
+        if not (run / name).exists() or (run / name).read_text() != content:
+            (run / name).write_text(content)
+            changed = True
+    return changed
 
 
 def write_heldout(root: Path, key: tuple, run: Path) -> bool:
@@ -755,7 +769,7 @@ def experiment_fields(spec: Spec, runs: list[tuple[str, str, int, Path]]) -> dic
 def history(root: Path, paths: list[str]) -> tuple[str, list[str]]:
     """Date of the first commit that recorded ``paths``, and the first and last commits (short hashes)."""
     try:
-        out = git(root, "log", "--format=%h %ad", "--date=short", "--", *paths).split("\n")
+        out = git(root, "log", "--diff-filter=AM", "--format=%h %ad", "--date=short", "--", *paths).split("\n")
     except MigrationError:
         return "", []
     commits = [line.split() for line in out if line.strip()]
