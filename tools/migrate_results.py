@@ -282,7 +282,7 @@ SPECS = [
          "0.680)",
          (OLD_SCRIPT, "Stopped for time at 80 000 and at 90 000 (--stop-after) and resumed with the same command to "
                       "200 000."),
-         compare=("slide-200k-label5-avg",) + SLIDE_BASE, windows=SLIDE_WINDOWS),
+         compare=("slide-200k-label5-avg", "slide-200k-label5", "slide-100k"), windows=SLIDE_WINDOWS),
     Spec("slide-100k-label5-norm", "results_slide", "-label5-norm", ("PandaSlide",),
          "RLingua + labels (--lambda-label 5) + --obs-norm",
          "Ablation of slide-200k-label5: HER's running observation normaliser (--obs-norm); seed 0 to 100 000 "
@@ -350,7 +350,9 @@ SPECS = [
          "50 000 controller-only steps (--warmup-steps), then whole episodes at p 0.5, λ_IM 5, 512×3 actor",
          "stack-500k-ep50-im5-actor512 after a 50 000-step controller-only warm-up; seed 0, stopped at 100 000.",
          "mean eval 85 000-100 000 0.26; held-out live / target / averaged 0.220 / 0.240 / 0.265 at 100 000",
-         (OLD_SCRIPT,), compare=("stack-500k-ep50-im5-actor512",), windows=STACK_WINDOWS),
+         (OLD_SCRIPT,), compare=("stack-100k-label5", "stack-500k-step50-im5-actor512", "stack-500k-ep50-im5-actor512",
+                                 "stack-500k-ep50-im5-critic-actor512", "stack-500k-warm50k-ep50-im50-actor512"),
+         windows=STACK_WINDOWS),
     Spec("stack-500k-warm50k-ep50-im50-actor512", "results_stack", "-warm50k-ep50-im50-actor512", ("PandaStack",),
          "50 000 controller-only steps, then whole episodes at p 0.5, λ_IM 50, 512×3 actor",
          "stack-500k-warm50k-ep50-im5-actor512 with --lambda-im 50, to the issue's 500 000-step budget; 3 seeds. "

@@ -48,7 +48,8 @@ COLUMN_DOCS = {
     "steps_to_0.8": "env steps of the first eval >= 0.8 (empty: never)", "steps_to_0.9": "the same for 0.9",
     "heldout_success": "held-out success of the final weights (heldout.json; empty: not measured)",
     "controller_success": "the controller alone on the task (this experiment's controller runs, else a compared "
-                          "experiment's, else any experiment's on the task; the same seed where there is one)",
+                          "experiment's, else the most recent experiment's on the task; the same seed where there "
+                          "is one)",
     "steps_per_s": "env steps per second of the run's last invocation (summary.json)",
     "cpu": "the CPU it ran on (run.json; empty: not recorded)",
     "last_step": "env steps of the last eval (below budget: a stopped run)",
@@ -294,10 +295,12 @@ def markdown(title: str, exps: list[Experiment], task: str, series: list[Series]
 
 def controller_success(record: RunRecord, exp: Experiment, experiments: dict[str, Experiment],
                        records: dict[str, list[RunRecord]]) -> Optional[float]:
-    """The controller alone on the run's task: from this experiment, else a compared one, else any
-    experiment on the task (by name); the same seed where it has one, else the mean over its seeds."""
+    """The controller alone on the run's task: from this experiment, else a compared one, else the most
+    recent experiment on the task (``date``, then name) that has controller runs; the same seed where it
+    has one, else the mean over its seeds."""
     order = [exp.name, *(c.experiment for c in exp.compare)]
-    order += sorted(n for n, e in experiments.items() if record.task in e.tasks and n not in order)
+    others = sorted(n for n, e in experiments.items() if record.task in e.tasks and n not in order)
+    order += sorted(others, key=lambda n: experiments[n].date, reverse=True)  # the most recent first
     for name in order:
         runs = [r for r in records.get(name, []) if r.method == "controller" and r.task == record.task]
         if runs:
