@@ -27,7 +27,7 @@ from torchrl_rlingua.plotting import plot_learning_curve
 from torchrl_rlingua.train import ConfigError, resolve
 from torchrl_rlingua.train import builders as B
 from torchrl_rlingua.train.config import config_parser, overrides_from_namespace
-from torchrl_rlingua.train.evaluator import TrainingEvaluator
+from torchrl_rlingua.train.evaluator import INITIAL_EVAL_ROUND, TrainingEvaluator
 from torchrl_rlingua.train.learner import TD3Learner
 from torchrl_rlingua.train.run_dir import RunDir
 
@@ -66,7 +66,7 @@ def main(argv=None) -> dict:
     logger = B.make_logger(cfg, run.logs)
     evaluator = TrainingEvaluator(B.make_env(cfg), nets.acting_actor, episodes=cfg.eval_episodes, seed=cfg.seed,
                                   average=average, logger=logger)
-    evals = [evaluator(0, 999_999, collector.p)]  # step 0, on a round of its own
+    evals = [evaluator(0, INITIAL_EVAL_ROUND, collector.p)]  # step 0, on a round of its own
     frames, started = 0, time.time()
     for batch in tqdm(collector, total=cfg.total_steps // cfg.frames_per_batch, disable=not cfg.progress):
         frames += batch.numel()

@@ -10,7 +10,7 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl_rlingua.evaluation import eval_round_seed
 from torchrl_rlingua.train import resolve, train
 from torchrl_rlingua.train.config import config_parser, overrides_from_namespace
-from torchrl_rlingua.train.loop import INITIAL_EVAL_ROUND
+from torchrl_rlingua.train.evaluator import CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND
 
 
 class _Trainer:
@@ -158,8 +158,9 @@ def test_a_resumed_run_continues_the_eval_rounds(tmp_path, monkeypatch):
             "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--seed", "3"]
     load_script().main(args + ["--stop-after", "100"])
     load_script().main(args + ["--resume"])
-    assert seeds == [eval_round_seed(3, INITIAL_EVAL_ROUND)] + [eval_round_seed(3, k) for k in range(4)]
-    assert len(set(seeds)) == 5
+    assert seeds == ([eval_round_seed(3, CONTROLLER_EVAL_ROUND), eval_round_seed(3, INITIAL_EVAL_ROUND)]
+                     + [eval_round_seed(3, k) for k in range(4)])  # the controller alone once, not again on resume
+    assert len(set(seeds)) == 6
 
 
 def test_hidden_sizes_reach_the_networks_and_the_diagnostics(tmp_path):

@@ -55,6 +55,8 @@ class LLMMixedCollector(BaseCollector):
         per_episode: draw the controller once per episode instead of once per step, so it drives
             whole episodes (see :class:`ControllerMixer`; not in the paper). The env must carry
             an :class:`~torchrl.envs.InitTracker`.
+        outcome_key, outcome_at: tag every transition with whether its episode was solved
+            (``"episode_success"``, see :class:`TransitionRouter`); e.g. ``("next", "success")``.
         **collector_kwargs: passed to :class:`torchrl.collectors.Collector`.
     """
 
@@ -62,7 +64,7 @@ class LLMMixedCollector(BaseCollector):
                  selector: DecayingBernoulliSelector, *, frames_per_batch: int, total_frames: int = -1,
                  llm_buffer: ReplayBuffer, rl_buffer: ReplayBuffer, goal_store: GoalStore | None = None,
                  flag_key: str = "from_controller", label_key: str | None = None, exclude_keys: list | None = None,
-                 per_episode: bool = False, **collector_kwargs):
+                 per_episode: bool = False, outcome_key=None, outcome_at: str = "ever", **collector_kwargs):
         super().__init__()
         if "replay_buffer" in collector_kwargs:
             raise TypeError("LLMMixedCollector writes to llm_buffer and rl_buffer itself: don't pass replay_buffer")
@@ -77,7 +79,7 @@ class LLMMixedCollector(BaseCollector):
                                      label_key=label_key, per_episode=per_episode)
         self.policy = TensorDictSequential(policy, self.mixer)
         self.router = TransitionRouter(llm_buffer, rl_buffer, flag_key=flag_key, goal_store=goal_store,
-                                       exclude_keys=exclude_keys)
+                                       exclude_keys=exclude_keys, outcome_key=outcome_key, outcome_at=outcome_at)
         self.llm_buffer, self.rl_buffer, self.goal_store = llm_buffer, rl_buffer, goal_store
         self.in_process = in_process
         # Ray workers receive the policy (and the selector's p) when they are built and later only

@@ -23,17 +23,26 @@ class TransitionRouter(nn.Module):
     truncated episodes (the collector does so when it is restored, since the env restarts).
     ``exclude_keys`` are left out of the buffers (bookkeeping the losses never read: smaller
     buffers, faster sampling).
+
+    With ``outcome_key`` (e.g. ``("next", "success")``) steps are also held until their episode ends,
+    and every step is written with ``episode_success_key bool[1]``: whether its episode was solved
+    (at any step, or at its last with ``outcome_at="final"``). Imitation can then keep to the
+    controller's steps of episodes that worked (see ``TD3BCLoss(imitate_successes=True)``).
     """
 
     def __init__(self, llm_buffer: ReplayBuffer, rl_buffer: ReplayBuffer, *, flag_key: str = "from_controller",
                  goal_store: GoalStore | None = None, achieved_goal_key=("next", "achieved_goal"),
-                 exclude_keys: list | None = None):
+                 exclude_keys: list | None = None, outcome_key=None, outcome_at: str = "ever",
+                 episode_success_key: str = "episode_success"):
         super().__init__()
         self.exclude_keys = list(exclude_keys or [])
         self.llm_buffer, self.rl_buffer = llm_buffer, rl_buffer
         self.flag_key = flag_key
         self.goal_store = goal_store
         self.achieved_goal_key = achieved_goal_key
+        if outcome_at not in ("ever", "final"):
+            raise ValueError(f"outcome_at must be 'ever' or 'final', got {outcome_at!r}")
+        self.outcome_key, self.outcome_at, self.episode_success_key = outcome_key, outcome_at, episode_success_key
         self.routed_llm = 0
         self.routed_rl = 0
         self._pending: dict[int, list[TensorDictBase]] = {}
@@ -59,7 +68,7 @@ class TransitionRouter(nn.Module):
             flat = flat[flat.get(MASK).reshape(-1)]
         if self.flag_key not in flat.keys():
             raise KeyError(f"collected batch has no {self.flag_key!r} entry: is the ControllerMixer in the policy?")
-        if self.goal_store is None:
+        if self.goal_store is None and self.outcome_key is None:
             self._write(flat)
             return
         traj_ids = flat.get(TRAJ_IDS).reshape(-1)
@@ -80,11 +89,16 @@ class TransitionRouter(nn.Module):
             self._write(torch.cat(finished, 0))
 
     def _close_episode(self, tid: int) -> TensorDictBase:
-        """Store a finished episode's goals and tag its steps with their goal-store positions."""
+        """Tag a finished episode's steps: goal-store positions (HER), and its outcome."""
         episode = torch.cat(self._pending.pop(tid), 0)
-        index, end = self.goal_store.write_episode(episode.get(self.achieved_goal_key), tid)
-        episode.set(HER_INDEX, index)
-        episode.set(HER_END, end)
+        if self.goal_store is not None:
+            index, end = self.goal_store.write_episode(episode.get(self.achieved_goal_key), tid)
+            episode.set(HER_INDEX, index)
+            episode.set(HER_END, end)
+        if self.outcome_key is not None:
+            success = episode.get(self.outcome_key).reshape(episode.shape[0], -1).any(-1)
+            solved = bool(success[-1]) if self.outcome_at == "final" else bool(success.any())
+            episode.set(self.episode_success_key, torch.full((episode.shape[0], 1), solved))
         return episode
 
     def _write(self, flat: TensorDictBase) -> None:

@@ -6,7 +6,8 @@ from torch import nn
 
 
 class DecayingBernoulliSelector(nn.Module):
-    """Probability of acting with the controller, decaying per env step: ``p = max(p_min, p0 · decay^frames)``.
+    """Probability of acting with the controller, decaying per env step: ``p = max(p_min, s · p0 · decay^frames)``
+    (``s`` = :attr:`scale`, 1 unless an evidence-driven schedule lowers it).
 
     With ``warmup_frames`` W > 0, ``p = 1`` for the first W env steps (the controller alone
     collects demonstrations) and the decay counts from there: ``max(p_min, p0 · decay^(frames - W))``.
@@ -46,6 +47,9 @@ class DecayingBernoulliSelector(nn.Module):
         self.register_buffer("decay", torch.tensor(float(decay), dtype=torch.float64))
         self.register_buffer("p_min", torch.tensor(float(p_min), dtype=torch.float64))
         self.register_buffer("frames", torch.zeros((), dtype=torch.int64))
+        # A multiplier of the decayed p set by an evidence-driven schedule (ControllerTrust); not
+        # persistent, so checkpoints without it still load (the schedule restores it).
+        self.register_buffer("scale", torch.ones((), dtype=torch.float64), persistent=False)
 
     @property
     def p(self) -> float:
@@ -53,7 +57,7 @@ class DecayingBernoulliSelector(nn.Module):
         decayed = self.frames - self.warmup_frames
         if decayed < 0:
             return 1.0
-        p = self.p0 * torch.pow(self.decay, decayed.to(torch.float64))
+        p = self.scale * self.p0 * torch.pow(self.decay, decayed.to(torch.float64))
         return float(torch.maximum(p, self.p_min))
 
     def step(self, n_frames: int = 1) -> None:

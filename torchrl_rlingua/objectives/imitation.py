@@ -15,7 +15,8 @@ RELABELLED = ("her", "relabelled")
 
 def imitation_mse(actor: TensorDictModule, params: TensorDictBase, batch: TensorDictBase,
                   action_key: NestedKey = "action", weight: torch.Tensor | None = None,
-                  relabelled_key: NestedKey = RELABELLED, dim_weights: torch.Tensor | None = None) -> torch.Tensor:
+                  relabelled_key: NestedKey = RELABELLED, dim_weights: torch.Tensor | None = None,
+                  keep: torch.Tensor | None = None) -> torch.Tensor:
     """``mean ‖π(s) − a_ctrl‖²`` over a ``[N]`` controller batch (summed over action dims).
 
     ``actor`` runs with ``params`` (a loss module's functional copy of its weights), so the
@@ -24,11 +25,20 @@ def imitation_mse(actor: TensorDictModule, params: TensorDictBase, batch: Tensor
     ``weight`` (``[N]``, optional) scales each sample's error before the mean. Rows whose goal
     was relabelled by hindsight (``relabelled_key``, when present) are left out: the controller
     chose its action for the original goal, so it is no label for the relabelled observation.
-    ``dim_weights`` (``[A]``, optional): see :func:`action_mse`.
+    ``dim_weights`` (``[A]``, optional): see :func:`action_mse`. ``keep`` (``bool[N]``, optional):
+    only these rows count (e.g. the steps of episodes that succeeded).
     """
     with params.to_module(actor, preserve_module_state=False):
         pred = actor(batch.select(*actor.in_keys, strict=False)).get(action_key)
-    return action_mse(pred, batch.get(action_key), weight, original_goal_mask(batch, relabelled_key), dim_weights)
+    return action_mse(pred, batch.get(action_key), weight, both(original_goal_mask(batch, relabelled_key), keep),
+                      dim_weights)
+
+
+def both(a: torch.Tensor | None, b: torch.Tensor | None) -> torch.Tensor | None:
+    """The conjunction of two optional ``bool[N]`` masks (None: no mask)."""
+    if a is None or b is None:
+        return b if a is None else a
+    return a & b
 
 
 def original_goal_mask(batch: TensorDictBase, relabelled_key: NestedKey = RELABELLED) -> torch.Tensor | None:

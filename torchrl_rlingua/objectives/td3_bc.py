@@ -8,7 +8,7 @@ from tensordict import TensorDict, TensorDictBase
 from tensordict.utils import NestedKey
 from torchrl.objectives import TD3Loss
 
-from .imitation import RELABELLED, action_mse, imitation_mse, original_goal_mask
+from .imitation import RELABELLED, action_mse, both, imitation_mse, original_goal_mask
 
 
 def _declared_out_keys(cls) -> list:
@@ -65,6 +65,10 @@ class TD3BCLoss(TD3Loss):
         action_weights: ``[A]`` weights of each action dimension's squared error in the imitation
             and label terms (default: all 1). E.g. ``(1, 1, 1, 100)`` on PandaStack, whose
             controller holds a cube with finger commands of a few hundredths. Not in the paper.
+        imitate_successes: imitate only the controller's steps of episodes that were solved
+            (``tensor_keys.episode_success`` on the controller batch, written by the collector's
+            router with ``outcome_key``): an imperfect controller's failures (a cube knocked off the
+            table) are left to the critic instead of being copied. Not in the paper.
 
     Keys (``set_keys``): TD3Loss's, plus ``controller="controller"`` (the nested batch),
     ``controller_action="action"`` (the controller's action inside it) and
@@ -80,6 +84,7 @@ class TD3BCLoss(TD3Loss):
         relabelled: NestedKey = RELABELLED
         controller_label: NestedKey = "controller_action"
         controller_label_ok: NestedKey = "controller_ok"
+        episode_success: NestedKey = "episode_success"
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
@@ -87,7 +92,8 @@ class TD3BCLoss(TD3Loss):
 
     def __init__(self, actor_network, qvalue_network, *, action_spec=None, lambda_im: float = 1.0,
                  critic_uses_controller_data: bool = False, q_filter: bool = False, lambda_label: float = 0.0,
-                 normalize_q: bool = False, action_weights=None, loss_function: str = "l2", **td3_kwargs):
+                 normalize_q: bool = False, action_weights=None, imitate_successes: bool = False,
+                 loss_function: str = "l2", **td3_kwargs):
         super().__init__(actor_network, qvalue_network, action_spec=action_spec,
                          loss_function=loss_function, **td3_kwargs)
         if lambda_im < 0 or lambda_label < 0:
@@ -99,6 +105,7 @@ class TD3BCLoss(TD3Loss):
         self.critic_uses_controller_data = critic_uses_controller_data
         self.q_filter = q_filter
         self.normalize_q = normalize_q
+        self.imitate_successes = imitate_successes
 
     def _check_action_weights(self, action_weights) -> torch.Tensor | None:
         if action_weights is None:
@@ -129,7 +136,17 @@ class TD3BCLoss(TD3Loss):
         weight = self._q_filter_weight(batch) if self.q_filter else None
         return self.lambda_im * imitation_mse(self.actor_network, self.actor_network_params, batch,
                                               self.tensor_keys.controller_action, weight, self.tensor_keys.relabelled,
-                                              self.action_weights)
+                                              self.action_weights, keep=self._successful(batch))
+
+    def _successful(self, batch: TensorDictBase) -> torch.Tensor | None:
+        """``bool[N]``: the rows of solved episodes when ``imitate_successes``, else None (all rows)."""
+        if not self.imitate_successes:
+            return None
+        solved = batch.get(self.tensor_keys.episode_success, None)
+        if solved is None:
+            raise KeyError(f"imitate_successes needs {self.tensor_keys.episode_success!r} on the controller batch: "
+                           f"build the collector with outcome_key=('next', 'success')")
+        return solved.reshape(batch.shape[0]).bool()
 
     def label_loss(self, rl_batch: TensorDictBase, actions: torch.Tensor | None = None) -> torch.Tensor:
         """``lambda_label · mean ‖π(s) − label(s)‖²`` over the labelled RL rows (0 without labels).
@@ -207,9 +224,9 @@ class TD3BCLoss(TD3Loss):
         loss = self._reduce_loss(-q1, tensordict=rl_batch, weights=weights)
         imitation = torch.zeros((), device=loss.device)
         if use_ctrl:
+            mask = both(original_goal_mask(ctrl_batch, self.tensor_keys.relabelled), self._successful(ctrl_batch))
             imitation = self.lambda_im * action_mse(actions[n_rl:], ctrl_batch.get(self.tensor_keys.controller_action),
-                                                    mask=original_goal_mask(ctrl_batch, self.tensor_keys.relabelled),
-                                                    dim_weights=self.action_weights)
+                                                    mask=mask, dim_weights=self.action_weights)
         label = self.label_loss(rl_batch, actions[:n_rl])
         return loss, {"state_action_value_actor": q1.detach().unsqueeze(0)}, imitation, label
 

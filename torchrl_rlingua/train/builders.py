@@ -19,6 +19,7 @@ from ..envs import make_task_env
 from ..models import InputNormalizer, make_exploration_policy, make_td3_actor_critic, observation_keys
 from ..objectives import TD3BCLoss
 from ..sandbox import UnsafeCodeError
+from ..tasks import get_task
 from .config import ConfigError, TrainConfig
 
 #: Env entries the losses never read: kept out of the replay buffers (smaller, faster to sample).
@@ -168,6 +169,8 @@ def make_collector(cfg: TrainConfig, policy, controller: ControllerModule, selec
         total_frames=cfg.total_steps, llm_buffer=buffers.llm_buffer, rl_buffer=buffers.rl_buffer,
         goal_store=buffers.goal_store, label_key="controller_action" if rlingua_settings(cfg).lambda_label > 0 else None,
         per_episode=cfg.mix_episodes, exclude_keys=[k for key in BOOKKEEPING_KEYS for k in (key, ("next", key))],
+        outcome_key=("next", "success") if cfg.imitate_successes else None,
+        outcome_at=get_task(cfg.task).success_at,
         **collector_backend(cfg),
     )
     collector.set_seed(cfg.seed)
@@ -182,7 +185,7 @@ def make_loss(cfg: TrainConfig, actor, critic, env) -> tuple[TD3BCLoss, SoftUpda
         loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=s.lambda_im,
                          critic_uses_controller_data=cfg.critic_uses_controller_data, q_filter=cfg.q_filter,
                          lambda_label=s.lambda_label, normalize_q=cfg.normalize_q, action_weights=cfg.action_weights,
-                         deactivate_vmap=True)
+                         imitate_successes=cfg.imitate_successes and cfg.uses_controller, deactivate_vmap=True)
     except ValueError as err:
         raise ConfigError(f"--action-weights: {err}") from None
     loss.make_value_estimator(gamma=cfg.gamma)

@@ -64,6 +64,12 @@ class TrainConfig:
     """Divide the actor's −Q term by mean |Q| (TD3+BC-style scaling; not in the paper)."""
     action_weights: Optional[list[float]] = None
     """Weight of each action dimension in the imitation and label terms, e.g. ``1 1 1 100`` (default: all 1)."""
+    imitate_successes: bool = False
+    """Imitate only the controller's steps of episodes that were solved, leaving its failures to the critic (not in the paper)."""
+    schedule: Literal["fixed", "trust"] = "fixed"
+    """``fixed``: the paper's blind decay of p and fixed imitation weights; ``trust``: scale p and the imitation weights down as the policy's eval success passes the controller's own (measured at the start; see ``torchrl_rlingua.train.trust``)."""
+    trust_margin: float = 0.1
+    """With ``schedule trust``: how far past the controller's success the policy must be for p and imitation to reach 0."""
 
     # -- TD3 ---------------------------------------------------------------------------------------
     gamma: float = 0.98
@@ -280,6 +286,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     _check(cfg.lr > 0, "lr", "> 0", cfg.lr)
     _check(0 < cfg.tau <= 1, "tau", "in (0, 1]", cfg.tau)
     _check(0 <= cfg.her_ratio <= 1, "her_ratio", "in [0, 1]", cfg.her_ratio)
+    _check(0 < cfg.trust_margin <= 1, "trust_margin", "in (0, 1]", cfg.trust_margin)
     _check(cfg.utd > 0, "utd", "> 0", cfg.utd)
     _check(all(h >= 1 for h in cfg.hidden) and len(cfg.hidden) > 0, "hidden", "positive layer sizes", cfg.hidden)
     if cfg.actor_hidden is not None:

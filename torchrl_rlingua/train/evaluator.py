@@ -7,6 +7,11 @@ from typing import Optional
 from ..averaging import WeightAverage
 from ..evaluation import eval_round_seed, evaluate_policy
 
+#: Eval round of the evaluation at step 0 (round k >= 0 is the k-th evaluation after it).
+INITIAL_EVAL_ROUND = 999_999
+#: Eval round of the controller-alone evaluation at the start of a run.
+CONTROLLER_EVAL_ROUND = 999_998
+
 
 class TrainingEvaluator:
     """Round ``k`` of a run seeded ``seed`` plays ``episodes`` deterministic episodes seeded
@@ -23,6 +28,10 @@ class TrainingEvaluator:
         self.env, self.actor, self.average, self.logger = env, actor, average, logger
         self.episodes, self.seed = episodes, seed
         self.started = time.time() if started is None else started
+
+    def controller_success(self, controller, round_index: int) -> float:
+        """The controller alone, on a round of its own (a TensorDict module writing ``"action"``)."""
+        return evaluate_policy(self.env, controller, self.episodes, seed=eval_round_seed(self.seed, round_index)).success_rate
 
     def __call__(self, step: int, round_index: int, p: float) -> dict:
         round_seed = eval_round_seed(self.seed, round_index)

@@ -17,13 +17,11 @@ from tqdm import tqdm
 from ..plotting import plot_learning_curve
 from . import builders as B
 from .config import ConfigError
-from .evaluator import TrainingEvaluator
+from .evaluator import CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator
 from .learner import TD3Learner
 from .presets import ResolvedConfig
 from .run_dir import RunDir
-
-#: Eval round of the evaluation at step 0 (round k >= 0 is the k-th evaluation after it).
-INITIAL_EVAL_ROUND = 999_999
+from .trust import ControllerTrust
 
 
 def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict:
@@ -71,12 +69,25 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     loop_started = time.time()
     evaluator = TrainingEvaluator(B.make_env(cfg), nets.acting_actor, episodes=cfg.eval_episodes, seed=cfg.seed,
                                   average=average, logger=logger, started=loop_started - progress.get("elapsed", 0.0))
+    if cfg.uses_controller and "controller_success" not in progress:
+        # The controller alone, once: the line the policy should pass (and the trust schedule's yardstick).
+        progress["controller_success"] = evaluator.controller_success(B.make_controller(cfg, evaluator.env),
+                                                                      CONTROLLER_EVAL_ROUND)
+    trust = None
+    if cfg.schedule == "trust" and cfg.uses_controller:
+        trust = ControllerTrust(selector, loss, margin=cfg.trust_margin)
+        trust.set_controller_success(progress["controller_success"])
+        if "trust" in progress:
+            trust.load_state_dict(progress["trust"])
     bar = tqdm(total=cfg.total_steps, initial=frames, disable=not cfg.progress, unit="step")
 
     def evaluate(step: int) -> None:
         # The step-0 eval has a round of its own, so round k is the k-th eval after it (as before step-0 evals).
         later = sum(1 for e in progress["evals"] if int(e["step"]) > 0)
         entry = evaluator(step, INITIAL_EVAL_ROUND if step == 0 else later, collector.p)
+        if trust is not None and step > 0:
+            entry["trust"] = trust.observe(entry["success"])
+            progress["trust"] = trust.state_dict()
         progress["evals"].append(entry)
         bar.set_postfix(p=f"{collector.p:.3f}", success=f"{entry['success']:.2f}")
 
@@ -127,6 +138,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     summary = {"final_success": progress["evals"][-1]["success"], "frames": frames, "finished": True,
                "steps_per_second": (frames - start_frames) / max(loop_seconds, 1e-9), "out": str(run.path),
                "controller_failures": collector.controller_failures, "routed_llm": collector.router.routed_llm,
-               "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames}
+               "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames,
+               "controller_success": progress.get("controller_success")}
     run.write_summary(summary)
     return summary

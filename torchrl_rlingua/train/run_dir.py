@@ -103,7 +103,7 @@ class RunDir:
 
     def write_eval_csv(self, evals: list[dict]) -> Path:
         keys = ["step", "success", "return", "wall_time", "p"]
-        keys += [k for k in ("success_online", "success_final", "success_ever") if any(k in e for e in evals)]
+        keys += [k for k in ("success_online", "success_final", "success_ever", "trust") if any(k in e for e in evals)]
         path = self.path / "eval.csv"
         with open(path, "w", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
