@@ -64,6 +64,12 @@ class TrainConfig:
     """Divide the actor's −Q term by mean |Q| (TD3+BC-style scaling; not in the paper)."""
     action_weights: Optional[list[float]] = None
     """Weight of each action dimension in the imitation and label terms, e.g. ``1 1 1 100`` (default: all 1)."""
+    imitate_successes: bool = False
+    """Imitate only the controller's steps of episodes that were solved, leaving its failures to the critic (not in the paper)."""
+    schedule: Literal["fixed", "trust"] = "fixed"
+    """``fixed``: the paper's blind decay of p and fixed imitation weights; ``trust``: scale p and the imitation weights down as the policy's eval success passes the controller's own (measured at the start; see ``torchrl_rlingua.train.trust``)."""
+    trust_margin: float = 0.1
+    """With ``schedule trust``: how far past the controller's success the policy must be for p and imitation to reach 0."""
 
     # -- TD3 ---------------------------------------------------------------------------------------
     gamma: float = 0.98
@@ -94,8 +100,20 @@ class TrainConfig:
     """Hidden layer sizes of each critic, and of the actor unless actor_hidden is given (SB3's TD3: 400 300)."""
     actor_hidden: Optional[list[int]] = None
     """Hidden layer sizes of the actor (default: hidden)."""
+    device: Literal["cpu", "cuda", "auto"] = "cpu"
+    """Where the networks, losses and updates run (``auto``: cuda when available). Envs and the controller stay on the CPU; the collector acts with a CPU copy of the actor, refreshed after every burst of updates."""
+    buffers_on_device: bool = False
+    """Keep the replay buffers' storage on ``device`` too (default: on the CPU, each sampled batch moved to the device)."""
     precision: Literal["fp32", "bf16"] = "fp32"
     """bf16: hidden layers under bfloat16 autocast (faster on CPUs with AMX; several times slower without)."""
+
+    # -- collection --------------------------------------------------------------------------------
+    backend: Literal["direct", "process", "ray"] = "direct"
+    """Where envs step: ``direct`` (in this process; p decays after every env step), ``process`` (TorchRL's multi-process collectors) or ``ray`` (TorchRL's Ray collectors; p is pushed to the workers with the weights once per batch)."""
+    collectors: int = 1
+    """Collector workers for the ``process`` and ``ray`` backends (each runs its own env)."""
+    ray_address: Optional[str] = None
+    """Ray cluster to join (``ray start --head`` prints it, e.g. ``192.168.1.5:6379``); default: a local Ray instance."""
 
     # -- evaluation --------------------------------------------------------------------------------
     eval_interval: int = 1000
@@ -268,6 +286,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     _check(cfg.lr > 0, "lr", "> 0", cfg.lr)
     _check(0 < cfg.tau <= 1, "tau", "in (0, 1]", cfg.tau)
     _check(0 <= cfg.her_ratio <= 1, "her_ratio", "in [0, 1]", cfg.her_ratio)
+    _check(0 < cfg.trust_margin <= 1, "trust_margin", "in (0, 1]", cfg.trust_margin)
     _check(cfg.utd > 0, "utd", "> 0", cfg.utd)
     _check(all(h >= 1 for h in cfg.hidden) and len(cfg.hidden) > 0, "hidden", "positive layer sizes", cfg.hidden)
     if cfg.actor_hidden is not None:
@@ -279,6 +298,18 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         _check(0 < cfg.eval_average < 1, "eval_average", "in (0, 1)", cfg.eval_average)
     if cfg.stop_after is not None:
         _check(cfg.stop_after >= 1, "stop_after", ">= 1", cfg.stop_after)
+    if cfg.device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise ConfigError("--device cuda: torch sees no CUDA device here (use --device auto to fall back to the CPU)")
+    if cfg.obs_norm and cfg.device != "cpu":
+        raise ConfigError("--obs-norm runs on the CPU only: drop it or use --device cpu")
+    _check(cfg.collectors >= 1, "collectors", ">= 1", cfg.collectors)
+    if cfg.backend == "direct" and cfg.collectors > 1:
+        raise ConfigError(f"--collectors {cfg.collectors} needs --backend process or ray")
+    if cfg.ray_address is not None and cfg.backend != "ray":
+        raise ConfigError("--ray-address needs --backend ray")
     if cfg.controller is not None and cfg.controller_variant is not None:
         raise ConfigError("--controller and --controller-variant both name a controller: give one")
     return cfg

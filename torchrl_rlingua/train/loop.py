@@ -17,13 +17,11 @@ from tqdm import tqdm
 from ..plotting import plot_learning_curve
 from . import builders as B
 from .config import ConfigError
-from .evaluator import TrainingEvaluator
+from .evaluator import CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator
 from .learner import TD3Learner
 from .presets import ResolvedConfig
 from .run_dir import RunDir
-
-#: Eval round of the evaluation at step 0 (round k >= 0 is the k-th evaluation after it).
-INITIAL_EVAL_ROUND = 999_999
+from .trust import ControllerTrust
 
 
 def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict:
@@ -63,19 +61,33 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         checkpoint.load(run.checkpoint, components=list(saved))
         progress = run.read_progress()
     learner = TD3Learner(loss, optim_actor, optim_critic, target_update, batch_size=cfg.batch_size,
-                         policy_delay=cfg.policy_delay, average=average, updates=progress["updates"])
+                         policy_delay=cfg.policy_delay, average=average, updates=progress["updates"],
+                         device=B.resolve_device(cfg))
     logger = B.make_logger(cfg, run.logs)
 
     frames = start_frames = collector.frames
     loop_started = time.time()
-    evaluator = TrainingEvaluator(B.make_env(cfg), nets.actor, episodes=cfg.eval_episodes, seed=cfg.seed,
+    evaluator = TrainingEvaluator(B.make_env(cfg), nets.acting_actor, episodes=cfg.eval_episodes, seed=cfg.seed,
                                   average=average, logger=logger, started=loop_started - progress.get("elapsed", 0.0))
+    if cfg.uses_controller and "controller_success" not in progress:
+        # The controller alone, once: the line the policy should pass (and the trust schedule's yardstick).
+        progress["controller_success"] = evaluator.controller_success(B.make_controller(cfg, evaluator.env),
+                                                                      CONTROLLER_EVAL_ROUND)
+    trust = None
+    if cfg.schedule == "trust" and cfg.uses_controller:
+        trust = ControllerTrust(selector, loss, margin=cfg.trust_margin)
+        trust.set_controller_success(progress["controller_success"])
+        if "trust" in progress:
+            trust.load_state_dict(progress["trust"])
     bar = tqdm(total=cfg.total_steps, initial=frames, disable=not cfg.progress, unit="step")
 
     def evaluate(step: int) -> None:
         # The step-0 eval has a round of its own, so round k is the k-th eval after it (as before step-0 evals).
         later = sum(1 for e in progress["evals"] if int(e["step"]) > 0)
         entry = evaluator(step, INITIAL_EVAL_ROUND if step == 0 else later, collector.p)
+        if trust is not None and step > 0:
+            entry["trust"] = trust.observe(entry["success"])
+            progress["trust"] = trust.state_dict()
         progress["evals"].append(entry)
         bar.set_postfix(p=f"{collector.p:.3f}", success=f"{entry['success']:.2f}")
 
@@ -100,6 +112,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         if frames >= cfg.learning_starts and len(buffers.rl_buffer) + len(buffers.llm_buffer) > 0:
             for name, value in learner.update(buffers.rl_buffer, buffers.llm_buffer, int(n * cfg.utd)).items():
                 logger.log_scalar(f"train/{name}", value, step=frames)
+            B.sync_acting_weights(nets)
         logger.log_scalar("train/p_llm", collector.p, step=frames)
         logger.log_scalar("train/from_controller", batch["from_controller"].float().mean().item(), step=frames)
         if frames >= next_eval:
@@ -124,7 +137,8 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     plot_learning_curve(run.path / "eval.csv", run.path / "learning_curve.png", title=f"{cfg.task} ({cfg.method})")
     summary = {"final_success": progress["evals"][-1]["success"], "frames": frames, "finished": True,
                "steps_per_second": (frames - start_frames) / max(loop_seconds, 1e-9), "out": str(run.path),
-               "controller_failures": controller.failures, "routed_llm": collector.router.routed_llm,
-               "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames}
+               "controller_failures": collector.controller_failures, "routed_llm": collector.router.routed_llm,
+               "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames,
+               "controller_success": progress.get("controller_success")}
     run.write_summary(summary)
     return summary
