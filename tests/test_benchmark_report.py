@@ -150,3 +150,13 @@ def test_report_wrapper_script_and_cli_regenerate_the_same_files(tmp_path, capsy
     assert (tmp_path / "benchmarks" / "results" / "summary.csv").read_text() == first
     assert cli_main(["report", "--root", str(tmp_path), "--experiments", "nope"]) == 2
     assert "nope" in capsys.readouterr().err
+
+
+def test_each_tasks_figure_and_table_hold_only_that_tasks_runs(tmp_path):
+    write_experiment(tmp_path, "two", tasks=["PandaReach", "PandaPush", "PandaSlide"], methods=["rlingua"], seeds=[0])
+    write_run(tmp_path, "PandaReach", "two", "rlingua-s0", [0.9, 1.0, 1.0, 1.0])
+    write_run(tmp_path, "PandaPush", "two", "rlingua-s0", [0.0, 0.1, 0.2, 0.3])
+    write_report(tmp_path, figures=False)
+    assert table(tmp_path, "PandaReach", "two")["two label"][5] == "1.00"
+    assert table(tmp_path, "PandaPush", "two")["two label"][5] == "0.30"
+    assert not (tmp_path / "benchmarks" / "results" / "PandaSlide" / "two.md").exists()  # no runs there yet

@@ -225,6 +225,11 @@ def test_a_run_copied_again_with_its_final_files_gets_its_command_updated(tmp_pa
     dest = tmp_path / "benchmarks" / "results" / "push_button" / "x" / "rlingua-s0"
     dest.parent.mkdir(parents=True)
     shutil.copytree(migrated, dest)
+    for finished in ("summary.json", "eval.csv"):  # as it was when migrated: stopped at its 10 000-step checkpoint
+        (dest / finished).unlink(missing_ok=True)
+    progress = json.loads((dest / "progress.json").read_text())
+    progress["evals"] = [e for e in progress["evals"] if e["step"] <= 10_000]
+    (dest / "progress.json").write_text(json.dumps(progress))
     assert tool.migrate_command(tmp_path, dest) is True  # the --out of its new home
     assert "--stop-after" in (dest / "command.txt").read_text() and tool.check_run(dest) == []
     src = tmp_path / "benchmarks" / "results_rlbench" / "push_button" / "rlingua-label5-avg-actor512-s0"

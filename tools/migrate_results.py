@@ -51,7 +51,9 @@ ABSENT_MEANS = {"method": "rlingua", "controller_variant": None, "p_min": 0.0, "
                 "mix_episodes": False, "lambda_label": 0.0, "critic_uses_controller_data": False, "q_filter": False,
                 "normalize_q": False, "action_weights": None, "obs_norm": False, "hidden": [400, 300],
                 "actor_hidden": None, "precision": "fp32", "eval_average": None, "logger": "csv",
-                "checkpoint_interval": 10_000}
+                "checkpoint_interval": 10_000, "imitate_successes": False, "schedule": "fixed",
+                "trust_margin": 0.1, "device": "cpu", "buffers_on_device": False, "backend": "direct", "collectors": 1,
+                "ray_address": None}
 #: Old config.json keys and the field each is today.
 OLD_KEYS = {"no_controller": ("method", lambda v: "td3" if v else "rlingua"),
             "no_progress": ("progress", lambda v: not v)}
@@ -841,9 +843,11 @@ def check_experiment(root: Path, spec: Spec, runs: list) -> list[str]:
     path = root / "benchmarks" / "experiments" / f"{spec.name}.toml"
     exp = load_experiment(path, root)
     found = {(t, m, s) for _, t, m, s, _ in runs}
+    # Tasks with no run yet were added to the experiment after its migration (still to be run).
+    declared = {r for r in exp.runs() if r[0] in {t for t, _, _ in found}}
     problems = []
-    if set(exp.runs()) != found:
-        problems.append(f"{path}: declares {sorted(set(exp.runs()) - found)} not found, "
+    if declared != found:
+        problems.append(f"{path}: declares {sorted(declared - found)} not found, "
                         f"finds {sorted(found - set(exp.runs()))} not declared")
     for _, task, method, seed, run in runs:
         if method == "controller":

@@ -83,13 +83,13 @@ def ema(values: list[float], smoothing: float = 0.95) -> list[float]:
 
 
 def series_of(parts: list[tuple[Experiment, Optional[tuple]]], records: dict[str, list[RunRecord]],
-              finished_only: bool = False) -> list[Series]:
-    """The curves of a figure: each (experiment, methods or None) in turn, its runs grouped by method,
-    stopped or not, averaged or live actor. One controller line per figure (the first found)."""
+              task: str, finished_only: bool = False) -> list[Series]:
+    """The curves of ``task``'s figure: each (experiment, methods or None) in turn, its runs on ``task``
+    grouped by method, stopped or not, averaged or live actor. One controller line per figure (the first found)."""
     out: dict[tuple, Series] = {}
     for exp, methods in parts:
         for r in records.get(exp.name, []):
-            if methods and r.method not in methods:
+            if r.task != task or (methods and r.method not in methods):
                 continue
             if finished_only and not r.finished:
                 continue
@@ -403,10 +403,10 @@ def index_markdown(root: Path, experiments: dict[str, Experiment], records: dict
 
 def _figure(root, title, exps, parts, task, records, thresholds, windows, finished_only, stem, figures=True):
     results = results_dir(root)
-    series = series_of(parts, records, finished_only)
+    series = series_of(parts, records, task, finished_only)
     task_records = [r for exp, methods in parts for r in records.get(exp.name, [])
                     if r.task == task and (not methods or r.method in methods)]
-    if not series:
+    if not task_records:
         return []
     out = []
     if figures:
