@@ -1,5 +1,13 @@
 from setuptools import find_packages, setup
 
+EXTRAS = {
+    "test": ["pytest", "pytest-timeout"],
+    "bench": ["stable-baselines3==2.9.*", "sb3-contrib"],
+    "loggers": ["tensorboard", "wandb", "mlflow"],
+    "video": ["imageio", "imageio-ffmpeg"],
+    "distributed": ["ray==2.61.0"],  # TorchRL's Ray collectors (--backend ray)
+}
+
 setup(
     name="torchrl-rlingua",
     version="0.1.0",
@@ -27,11 +35,6 @@ setup(
         "matplotlib",
         "openai>=1.0",
     ],
-    extras_require={
-        "test": ["pytest", "pytest-timeout"],
-        "bench": ["stable-baselines3==2.9.*", "sb3-contrib"],
-        "loggers": ["tensorboard", "wandb", "mlflow"],
-        "video": ["imageio", "imageio-ffmpeg"],
-    },
+    extras_require={**EXTRAS, "all": sorted({r for reqs in EXTRAS.values() for r in reqs})},
     entry_points={"console_scripts": ["rlingua = torchrl_rlingua.cli:main"]},
 )

@@ -13,4 +13,4 @@ if sys.version_info < (3, 11):
 PY
 # torch first, pinned: an unpinned torch pulls a multi-GB CUDA build.
 python -m pip install --quiet "torch==2.13.0"
-python -m pip install --quiet -e ".[test]"
+python -m pip install --quiet -e ".[test,distributed]"

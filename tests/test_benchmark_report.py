@@ -160,3 +160,24 @@ def test_each_tasks_figure_and_table_hold_only_that_tasks_runs(tmp_path):
     assert table(tmp_path, "PandaReach", "two")["two label"][5] == "1.00"
     assert table(tmp_path, "PandaPush", "two")["two label"][5] == "0.30"
     assert not (tmp_path / "benchmarks" / "results" / "PandaSlide" / "two.md").exists()  # no runs there yet
+
+
+def test_docs_pages_show_the_presets_justifying_results_per_task_and_per_family(tmp_path):
+    write_experiment(tmp_path, "push-40k-label5", tasks=["PandaPush"], methods=["rlingua"], seeds=[0])
+    write_run(tmp_path, "PandaPush", "push-40k-label5", "rlingua-s0", [0.2, 0.7, 0.9, 0.95])
+    write_experiment(tmp_path, "side", tasks=["PandaPush"], methods=["td3"], seeds=[0], label="a side study")
+    write_run(tmp_path, "PandaPush", "side", "td3-s0", [0.0, 0.1, 0.1, 0.1])
+    write_experiment(tmp_path, "rlbench-50k-label5-avg-actor512", tasks=["push_button", "close_jar"],
+                     methods=["rlingua"], seeds=[0])
+    write_run(tmp_path, "push_button", "rlbench-50k-label5-avg-actor512", "rlingua-s0", [0.5, 1.0, 1.0, 1.0])
+    write_report(tmp_path)
+    docs = tmp_path / "docs" / "results"
+    push = (docs / "PandaPush.md").read_text()
+    assert "`best.toml [PandaPush]`" in push and "## push-40k-label5" in push
+    assert "| PandaPush | push-40k-label5 label | 300 [300, 300] |" in push  # its table, copied in
+    assert "| [side](../../benchmarks/results/PandaPush/side.md) | a side study |" in push  # the others, listed
+    assert not (docs / "PandaReach.md").exists()  # no runs, no page
+    family = (docs / "rlbench.md").read_text()
+    assert "| push_button | rlingua | 0 | yes | 1.00 | 0.88 | 1.00 | 200 | 200 |" in family
+    assert "| close_jar | – | – | not run yet |" in family
+    assert (tmp_path / "benchmarks" / "results" / "rlbench-rlbench-50k-label5-avg-actor512.png").exists()

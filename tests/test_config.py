@@ -2,6 +2,7 @@
 import dataclasses
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -9,6 +10,8 @@ from torchrl_rlingua.cli import main as cli_main
 from torchrl_rlingua.train import ConfigError, TrainConfig, resolve
 from torchrl_rlingua.train.config import config_parser, field_docs, overrides_from_namespace
 from torchrl_rlingua.train.presets import preset_table
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def parse(*flags):
@@ -56,10 +59,26 @@ def test_flags_override_the_preset_and_the_sources_are_recorded():
 
 def test_every_best_entry_names_results_and_sets_only_real_fields():
     fields = {f.name for f in dataclasses.fields(TrainConfig)}
-    for task, section in preset_table("best").items():
+    best = preset_table("best")
+    families = best.pop("family")
+    for task, section in best.items():
         assert section["about"] and section["results"], task
         assert set(section) - {"about", "results"} <= fields, task
         resolve({"task": task})  # valid
+    for family, section in families.items():
+        assert section["about"] and section["results"], family
+        assert set(section) - {"about", "results"} <= fields, family
+    for name, section in [*best.items(), *families.items()]:
+        for folder in section["results"]:
+            assert (ROOT / folder).is_dir(), (name, folder)
+
+
+def test_a_family_recipe_applies_to_each_task_of_the_family_under_the_tasks_own():
+    resolved = resolve({"task": "close_jar"})
+    assert [s["section"] for s in resolved.sources] == ["rlbench", "family.rlbench"]
+    assert resolved.config.lambda_label == 5.0 and resolved.config.actor_hidden == [512, 512, 512]
+    assert resolve({"task": "close_jar", "preset": "paper"}).config.lambda_label == 0.0
+    assert resolve({"task": "PandaPush"}).config.actor_hidden is None  # another family's tasks: untouched
 
 
 def test_a_preset_file_of_ones_own(tmp_path):

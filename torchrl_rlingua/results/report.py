@@ -119,14 +119,11 @@ def series_of(parts: list[tuple[Experiment, Optional[tuple]]], records: dict[str
 # -- figures -----------------------------------------------------------------------------------------
 
 
-def plot(title: str, series: list[Series], out: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def draw(ax, title: str, series: list[Series], legend: bool = True) -> None:
+    """The paper's style on one axis: per series the mean over seeds of the EMA-0.95 curves, their
+    min–max band, the raw mean dotted; the controller alone as a dashed line."""
     import matplotlib.ticker
 
-    fig, ax = plt.subplots(figsize=(5.5, 3.8 + 0.17 * len(series)))  # room for the legend below the axes
     for s in series:
         if s.controller:
             mean = statistics.mean(c[1][0] for c in s.curves.values())
@@ -147,7 +144,18 @@ def plot(title: str, series: list[Series], out: Path) -> Path:
     ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(
         lambda x, _: f"{x / 1000:g}k" if abs(x) >= 1000 else f"{x:g}"))
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=7, frameon=False)  # never over a curve
+    if legend:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=7, frameon=False)  # never over a curve
+
+
+def plot(title: str, series: list[Series], out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.8 + 0.17 * len(series)))  # room for the legend below the axes
+    draw(ax, title, series)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110, bbox_inches="tight")
@@ -455,6 +463,10 @@ def write_report(root: str | Path | None = None, *, experiments: Optional[list[s
                                    thresholds or exp.thresholds, windows or exp.windows, finished_only, exp.name,
                                    figures)
     (results / "INDEX.md").write_text(index_markdown(root, exps, records))
+    if not experiments and not compare and not tasks:  # the full report: the docs pages too
+        from .pages import write_family_pages, write_task_pages
+
+        written += write_task_pages(root, exps, records) + write_family_pages(root, exps, records, figures)
     return written + [results / "INDEX.md"]
 
 

@@ -3,7 +3,8 @@
 * ``paper``: the RLingua paper's settings, one section per robot family (``[panda]``,
   ``[rlbench]``, ``[fetch]``; ``[default]`` for any other).
 * ``best`` (the default): one section per task with the measured best recipe and its budget, on
-  top of the family's ``paper`` section; a task without a section trains with ``paper``.
+  top of the family's ``paper`` section and of a ``[family.<family>]`` section where one recipe was
+  measured to work across a family; a task with neither trains with ``paper``.
 * a path to your own ``.toml``: applied on top of the family's ``paper`` section, either its
   top-level keys or its ``[<task>]`` section.
 
@@ -98,9 +99,11 @@ def resolve(overrides: dict) -> ResolvedConfig:
 
     if preset == "best":
         best = preset_table("best")
-        if spec.name in best:
-            values.update(_settings(best[spec.name], f"best.toml [{spec.name}]"))
-            sources.append(_source("best", spec.name, best[spec.name]))
+        sections = {f"family.{spec.family}": best.get("family", {}).get(spec.family), spec.name: best.get(spec.name)}
+        for name, section in sections.items():  # the family's recipe, then the task's own
+            if section is not None:
+                values.update(_settings(section, f"best.toml [{name}]"))
+                sources.append(_source("best", name, section))
     elif preset != "paper":
         path = Path(preset)
         if path.suffix != ".toml":
