@@ -23,9 +23,15 @@ LIFTED_TOL = 0.02
 ROLE_MOVED_TOL = 0.005
 
 
+def is_place_name(name: str) -> bool:
+    """Whether an input names a place in the world (``gripper_position``, ``object_position``, ...),
+    not an offset between two places (``object_relative_position``, Fetch's object - gripper)."""
+    return name.endswith("_position") and not name.endswith("_relative_position")
+
+
 def _position_pairs(names: tuple) -> tuple[list, list]:
     """(distance pairs to report, (object, target) pairs) from the layout's position names."""
-    positions = [n for n in names if n.endswith("_position")]
+    positions = [n for n in names if is_place_name(n)]
     objects = [n for n in positions if n.startswith("object")]
     targets = [n for n in positions if n.startswith("target")]
     pairs, object_target = [], []
@@ -57,7 +63,7 @@ class GoalPositionTracker:
         self.table_height = float(table_height)
         self.pairs, self.object_target = _position_pairs(names)
         self.objects = [o for o, _ in self.object_target]
-        self.has_fingers = "gripper_finger_distance" in names
+        self.has_fingers = "gripper_finger_distance" in names or "gripper_fingers" in names
 
     def start(self, inputs: dict) -> None:
         self.start_positions = {o: inputs[o].copy() for o in self.objects}

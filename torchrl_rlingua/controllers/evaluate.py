@@ -45,7 +45,8 @@ class ControllerReport:
         episodes: number of episodes run; ``seeds[i]`` reset episode ``i``.
         success_rate: fraction of episodes solved (the task's ``success_at``: the success flag at
             some step, or at the last step).
-        mean_episode_length: mean number of env steps per episode (episodes end on success).
+        mean_episode_length: mean number of env steps per episode (tasks that terminate on success end
+            their episodes there; Fetch's always run their 50 steps).
         successes: per-episode success flags.
         episode_lengths: per-episode step counts.
         seeds: per-episode reset seeds.
@@ -58,6 +59,9 @@ class ControllerReport:
         first_error: text (traceback or message) of the first such error, else ``None``.
         error_episodes: indices of those episodes.
         failure_notes: one line per failed episode (seed and final distances), for replaying.
+        success_at: the convention ``successes`` follow (``"ever"`` or ``"final"``).
+        ever_successes: per-episode "the success flag was set at some step" (equal to
+            ``successes`` for ``"ever"`` tasks; reported beside the final-step rate for ``"final"`` ones).
     """
 
     task: str
@@ -72,6 +76,14 @@ class ControllerReport:
     first_error: Optional[str] = None
     error_episodes: list = field(default_factory=list)
     failure_notes: list = field(default_factory=list)
+    success_at: str = "ever"
+    ever_successes: list = field(default_factory=list)
+
+    @property
+    def ever_success_rate(self) -> float:
+        """Fraction of episodes whose success flag was set at some step."""
+        flags = self.ever_successes or self.successes
+        return float(sum(flags)) / max(len(flags), 1)
 
     @property
     def failed_seeds(self) -> list:
@@ -79,8 +91,10 @@ class ControllerReport:
 
     def summary(self, max_failures: int = 5) -> str:
         """A short human-readable account (a few lines)."""
+        at = (f" at the final step (ever succeeded {self.ever_success_rate:.2f})"
+              if self.success_at == "final" else "")
         lines = [
-            f"{self.task}: success {self.success_rate:.2f} over {self.episodes} episodes "
+            f"{self.task}: success {self.success_rate:.2f}{at} over {self.episodes} episodes "
             f"(seeds {self.seeds[0] if self.seeds else '-'}..{self.seeds[-1] if self.seeds else '-'}), "
             f"mean episode length {self.mean_episode_length:.1f}"
         ]
@@ -173,7 +187,7 @@ def run_controller_episodes(task: str, env, observation_layout, action_layout, c
     counts) or ``"final"`` (the last step's flag decides); ``env`` is closed at the end.
     """
     call = _ControllerCall(controller, observation_layout.names)
-    successes, lengths, seeds, notes = [], [], [], []
+    successes, ever_successes, lengths, seeds, notes = [], [], [], [], []
     errors, error_episodes, first_error = 0, [], None
     per_failure: list = []
     try:
@@ -183,7 +197,7 @@ def run_controller_episodes(task: str, env, observation_layout, action_layout, c
             obs, _ = env.reset(seed=ep_seed)
             inputs = observation_layout.extract_numpy(obs)
             tracker.start(inputs)
-            success, steps, error = False, 0, call.problem
+            success, ever, steps, error = False, False, 0, call.problem
             if hasattr(controller, "start_episode"):
                 controller.start_episode(ep_seed)
             while error is None:
@@ -196,14 +210,19 @@ def run_controller_episodes(task: str, env, observation_layout, action_layout, c
                 steps += 1
                 inputs = observation_layout.extract_numpy(obs)
                 tracker.observe(inputs)
-                success = is_success(info) if success_at == "final" else (success or is_success(info))
+                flag = is_success(info)
+                ever = ever or flag
+                success = flag if success_at == "final" else ever
                 if terminated or truncated:
                     break
             if error is not None:
                 errors += 1
                 error_episodes.append(i)
                 first_error = first_error or error
+            if error is not None and success_at == "final":
+                success = False  # an episode cut short by a controller error did not reach its last step
             successes.append(bool(success))
+            ever_successes.append(bool(ever))
             lengths.append(steps)
             if not success:
                 diag = tracker.diagnose(inputs)
@@ -221,7 +240,8 @@ def run_controller_episodes(task: str, env, observation_layout, action_layout, c
         task=task, episodes=len(successes), success_rate=float(sum(successes)) / n,
         mean_episode_length=float(np.mean(lengths)) if lengths else 0.0, successes=successes,
         episode_lengths=lengths, seeds=seeds, diagnostics=diagnostics, controller_errors=errors,
-        first_error=first_error, error_episodes=error_episodes, failure_notes=notes,
+        first_error=first_error, error_episodes=error_episodes, failure_notes=notes, success_at=success_at,
+        ever_successes=ever_successes,
     )
 
 

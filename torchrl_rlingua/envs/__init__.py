@@ -6,6 +6,7 @@ the task registry (:mod:`torchrl_rlingua.tasks`), which is what :func:`make_task
 """
 from ..tasks import goal_reached, sparse_goal_reward
 from .builder import SuccessReader, build_env, make_task_env
+from .fetch import FETCH_ACTION_LAYOUT, FETCH_OBSERVATION_LAYOUTS, FETCH_TASKS, make_fetch_gym_env
 from .panda import PANDA_DISTANCE_THRESHOLDS, make_panda_env
 from .panda_layouts import PANDA_ACTION_LAYOUTS, PANDA_OBSERVATION_LAYOUTS, PANDA_TASKS
 
@@ -18,6 +19,7 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["PANDA_ACTION_LAYOUTS", "PANDA_DISTANCE_THRESHOLDS", "PANDA_OBSERVATION_LAYOUTS", "PANDA_TASKS",
-           "RLBENCH_ACTION_LAYOUT", "RLBENCH_LIKE_TASKS", "RLBENCH_OBSERVATION_LAYOUTS", "SuccessReader", "build_env",
-           "goal_reached", "make_panda_env", "make_rlbench_like_env", "make_task_env", "sparse_goal_reward"]
+__all__ = ["FETCH_ACTION_LAYOUT", "FETCH_OBSERVATION_LAYOUTS", "FETCH_TASKS", "PANDA_ACTION_LAYOUTS",
+           "PANDA_DISTANCE_THRESHOLDS", "PANDA_OBSERVATION_LAYOUTS", "PANDA_TASKS", "RLBENCH_ACTION_LAYOUT",
+           "RLBENCH_LIKE_TASKS", "RLBENCH_OBSERVATION_LAYOUTS", "SuccessReader", "build_env", "goal_reached",
+           "make_fetch_gym_env", "make_panda_env", "make_rlbench_like_env", "make_task_env", "sparse_goal_reward"]

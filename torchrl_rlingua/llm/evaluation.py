@@ -20,6 +20,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from ..controllers.diagnostics import is_place_name
 from .tasks import PromptTask
 
 __all__ = ["DryRunReport", "dry_run", "CandidateResult", "evaluate_candidate", "controller_error_summary",
@@ -164,7 +165,8 @@ class _Tracer:
         self.calls: list = []
 
     def __call__(self, **inputs):
-        rec = {k: v.copy() for k, v in inputs.items() if k.endswith("_position") or k == "gripper_finger_distance"}
+        rec = {k: v.copy() for k, v in inputs.items()
+               if is_place_name(k) or k in ("gripper_finger_distance", "gripper_fingers")}
         self.calls.append(rec)
         try:
             out = self.fn(**(inputs if self.wanted is None else {k: inputs[k] for k in self.wanted}))

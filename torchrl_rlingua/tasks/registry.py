@@ -20,6 +20,7 @@ from .spec import TaskSpec
 BUILTIN_PROVIDERS = (
     "torchrl_rlingua.envs.panda",
     "torchrl_rlingua.envs.robosuite_tasks.registration",
+    "torchrl_rlingua.envs.fetch",
 )
 
 _TASKS: dict[str, TaskSpec] = {}

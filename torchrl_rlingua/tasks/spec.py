@@ -58,7 +58,7 @@ class TaskSpec:
         object_roles: ``(manipulated object, goal or holder object or None, must end near it)``, for
             the controller evaluator's failure diagnostics, or None.
         table_height: z of the table top (m) in the observations' frame, for the diagnostics' "fell
-            off the table" (panda-gym: 0; RLBench-like: 0.8; Fetch: 0.42).
+            off the table" (panda-gym: 0; RLBench-like: 0.8; Fetch: 0.4).
         description: one line.
     """
 
