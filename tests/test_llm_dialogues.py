@@ -13,7 +13,9 @@ DIALOGUES_DIR, RESPONDER = _dialogue_tool.DIALOGUES_DIR, _dialogue_tool.RESPONDE
 shipped_controller_code = _dialogue_tool.shipped_controller_code
 from torchrl_rlingua.llm.tasks import load_task
 
-TASKS = ["PandaReach", "PandaPush", "PandaPickAndPlace", "PandaSlide", "PandaStack"]
+TASKS = ["PandaReach", "PandaPush", "PandaPickAndPlace", "PandaSlide", "PandaStack",
+         "FetchReach", "FetchPush", "FetchPickAndPlace", "FetchSlide"]
+FETCH_TASKS = [t for t in TASKS if t.startswith("Fetch")]
 STALE = "stale dialogue: rerun `python tools/record_dialogues.py`"
 
 
@@ -67,3 +69,28 @@ def test_cli_prompt_and_tasks(capsys):
     assert main(["prompt", "RLBenchPushButton", "--stage", "2"]) == 0
     out = capsys.readouterr().out
     assert "P-9" in out and "get_action(" in out
+
+
+@pytest.mark.parametrize("task", FETCH_TASKS)
+def test_fetch_dialogue_starts_from_the_shipped_draft(task):
+    """The first code reply of a Fetch dialogue is the task's ``"draft"`` controller variant, and the
+    automatic feedback on it was written for success at the final step."""
+    from torchrl_rlingua.llm.extract import extract_code
+
+    d = _load(task)
+    first = next(e for e in d["exchanges"] if e["stage"] == "code_guidelines")
+    assert ast.dump(ast.parse(extract_code(first["response"]))) == \
+        ast.dump(ast.parse(_dialogue_tool.draft_controller_code(task))), STALE
+    assert d["rounds"][0]["success_rate"] < d["rounds"][-1]["success_rate"]
+    feedback = next(e for e in d["exchanges"] if e["stage"] == "feedback_1")["messages"][-1]["content"]
+    assert "only if the goal is met at its last step" in feedback
+
+
+def test_cli_replays_a_fetch_dialogue(tmp_path):
+    from torchrl_rlingua.cli import main
+
+    rc = main(["synthesize", "FetchPush", "--replay", str(DIALOGUES_DIR), "--out", str(tmp_path), "--episodes", "3"])
+    assert rc == 0
+    code = (tmp_path / "controller.py").read_text()
+    assert "# rlingua-task: FetchPush" in code
+    assert ast.dump(ast.parse(code)) == ast.dump(ast.parse(shipped_controller_code("FetchPush")))

@@ -1,20 +1,24 @@
-"""Regenerate the shipped dialogues (``dialogues/<Task>.json``) of the five panda-gym tasks and the
-twelve RLBench-like robosuite tasks.
+"""Regenerate the shipped dialogues (``dialogues/<Task>.json``) of the five panda-gym tasks, the
+four gymnasium-robotics Fetch tasks and the twelve RLBench-like robosuite tasks.
 
 No LLM was reachable when this package was written, so the assistant turns of these dialogues were
 *authored by a human engineer as an LLM's answers to the pipeline's own prompts*: a stage-1 phase
 list, a first controller draft (a plausible first attempt, with the kind of flaws LLM drafts
 have), and -- after the pipeline's automatic feedback from real rollouts of that draft -- the
 revised controller, which is the shipped controller in
-``torchrl_rlingua/controllers/panda/<task>.py`` (its source minus the module docstring). Every
-transcript says so in its ``responder`` fields; no model was called.
+``torchrl_rlingua/controllers/panda/<task>.py`` or ``torchrl_rlingua/controllers/fetch/<task>.py``
+(its source minus the module docstring). The Fetch tasks' first drafts are shipped too, as the
+``"draft"`` controller variants (``torchrl_rlingua/controllers/fetch/drafts/<task>.py``, whose
+source minus its docstring is the draft's reply). Every transcript says so in its ``responder``
+fields; no model was called.
 
 The user turns are the pipeline's: the current prompts (P-1..P-7) and its automatic P-8 feedback
 computed from seeded rollouts. So whenever the prompts, the feedback writer or a shipped controller
 change, rerun::
 
-    python tools/record_dialogues.py              # all seventeen tasks
+    python tools/record_dialogues.py              # all twenty-one tasks
     python tools/record_dialogues.py PandaPush    # one
+    python tools/record_dialogues.py --fetch      # the four Fetch tasks
     python tools/record_dialogues.py --rlbench    # the twelve RLBench-like tasks
 
 and ``tests/test_llm_dialogues.py`` / ``tests/test_llm_rlbench.py`` check that the shipped dialogues
@@ -51,9 +55,18 @@ RLBENCH_EPISODES = 10  # per round of an RLBench-like dialogue (kept small: CPU 
 
 _MODULES = {"PandaReach": "reach", "PandaPush": "push", "PandaPickAndPlace": "pick_and_place",
             "PandaSlide": "slide", "PandaStack": "stack"}
+FETCH_MODULES = {"FetchReach": "reach", "FetchPush": "push", "FetchPickAndPlace": "pick_and_place",
+                 "FetchSlide": "slide"}
 from torchrl_rlingua.envs.robosuite_tasks.registration import RLBENCH_LIKE_TASKS as RLBENCH_TASKS  # noqa: E402
 
-ALL_TASKS = list(_MODULES) + list(RLBENCH_TASKS)
+FETCH_TASKS = list(FETCH_MODULES)
+ALL_TASKS = list(_MODULES) + FETCH_TASKS + list(RLBENCH_TASKS)
+
+
+def _controller_module(task: str) -> str:
+    if task in FETCH_MODULES:
+        return f"torchrl_rlingua.controllers.fetch.{FETCH_MODULES[task]}"
+    return f"torchrl_rlingua.controllers.panda.{_MODULES[task]}"
 
 
 def shipped_controller_code(task: str) -> str:
@@ -65,7 +78,16 @@ def shipped_controller_code(task: str) -> str:
         from torchrl_rlingua.llm.primitives import shipped_template_code
 
         return shipped_template_code(task)
-    mod = importlib.import_module(f"torchrl_rlingua.controllers.panda.{_MODULES[task]}")
+    return _source_without_docstring(_controller_module(task))
+
+
+def draft_controller_code(task: str) -> str:
+    """A Fetch task's shipped first draft (variant ``"draft"``) without its module docstring."""
+    return _source_without_docstring(f"torchrl_rlingua.controllers.fetch.drafts.{FETCH_MODULES[task]}")
+
+
+def _source_without_docstring(module: str) -> str:
+    mod = importlib.import_module(module)
     source = Path(mod.__file__).read_text()
     tree = ast.parse(source)
     lines = source.splitlines()
@@ -269,12 +291,69 @@ REVISIONS = {
 }
 
 
+# ------------------------------------------------------------------------------------------
+# the authored answers for the gymnasium-robotics Fetch tasks (first drafts: controllers/fetch/drafts/)
+# ------------------------------------------------------------------------------------------
+FETCH_PHASES = {
+    "FetchReach": """Phase 1: The gripper should move to the target.""",
+    "FetchPush": PHASES["PandaPush"],
+    "FetchPickAndPlace": """Phase 1: The gripper should move above the object.
+Phase 1: The gripper should be open.
+Phase 2: The gripper should move to the object.
+Phase 2: The gripper should be open.
+Phase 3: The gripper should be closed.
+Phase 4: The gripper should move to the target.
+Phase 4: The gripper should be closed.
+Phase 5: The gripper should be open.""",
+    "FetchSlide": PHASES["PandaSlide"],
+}
+
+FETCH_INTROS = {
+    "FetchReach": ("Here is the controller. There is only one phase; to be safe, the gripper never goes lower "
+                   "than 10 cm above the table, so it cannot hit it:", ""),
+    "FetchPush": ("Here is a first version of the controller, following the three phases:",
+                  "The gripper flies above the block to a start point behind it, goes down there and pushes "
+                  "the block towards the target."),
+    "FetchPickAndPlace": ("Here is the controller for the five phases:",
+                          "The phase is decided from the gripper-block distance and the finger positions, so the "
+                          "function keeps no state between calls."),
+    "FetchSlide": ("Here is a first version of the controller:",
+                   "It lines the fingers up behind the puck and strikes it at full speed towards the target."),
+}
+
+FETCH_REVISIONS = {
+    "FetchReach": ("I see: the targets can be lower than 10 cm above the table, and the gripper stopped above "
+                   "them at the safe height. The arm cannot go below the table top anyway, so the revised "
+                   "controller simply commands the whole remaining error every step:", ""),
+    "FetchPush": ("Thanks: the block passed through the target in most failed episodes and was pushed on "
+                  "beyond it (or off the table), because the draft kept pushing at full speed and never "
+                  "stopped. Since success is judged at the end of the episode, the revised controller pushes "
+                  "slowly along the block-to-target line, correcting sideways drift, slows down near the "
+                  "target and stops once the block is on it; it also lifts clear of the block before flying "
+                  "around it:", "Each phase is still decided from the current positions only."),
+    "FetchPickAndPlace": ("I see: in the failed episodes the block had reached the target, but the draft then "
+                          "opened the fingers, so a block carried to a target in the air fell down. Since success is "
+                          "judged at the end of the episode, the revised controller keeps squeezing the block "
+                          "and holds it at the target until the end:", "The phase is still decided from the "
+                          "current positions and the finger positions only."),
+    "FetchSlide": ("The puck was struck with the flat face of the finger block at full speed every time, so its "
+                   "distance was not controlled and it slid past the target or off the table. The revised "
+                   "controller strikes with the corner of the finger block on the launch line, chooses the "
+                   "strike speed from the distance to cover (v^2 = 2 * deceleration * distance, looked up "
+                   "against measured launch speeds), aims off the straight line because the table's friction "
+                   "bends the puck's path towards the nearest diagonal, stops following the puck once it runs "
+                   "ahead, and strikes again if it comes to rest short of the target:", ""),
+}
+
+
 def _authored(task: str):
     """``(phases, drafts, intros, revisions)`` tables that hold ``task``."""
     if task in RLBENCH_TASKS:
         import rlbench_answers as rb
 
         return rb.PHASES, rb.DRAFTS, rb.INTROS, rb.REVISIONS
+    if task in FETCH_MODULES:
+        return FETCH_PHASES, {task: [draft_controller_code(task)]}, FETCH_INTROS, FETCH_REVISIONS
     return PHASES, DRAFTS, INTROS, REVISIONS
 
 
@@ -315,8 +394,11 @@ def record(task: str, out_dir: Path = DIALOGUES_DIR, *, echo=print) -> Path:
     t = result.transcript
     source = (f"torchrl_rlingua/controllers/rlbench/{task}.py (as self-contained code-template source: module "
               "docstring, SUCCESS_RATE and package imports removed, shared helper inlined)") if rlbench else \
-        f"torchrl_rlingua/controllers/panda/{_MODULES[task]}.py (module docstring removed)"
+        f"{_controller_module(task).replace('.', '/')}.py (module docstring removed)"
     t.notes.update({"how_recorded": "python tools/record_dialogues.py", "controller_source": source})
+    if task in FETCH_MODULES:
+        t.notes["draft_source"] = (f"torchrl_rlingua/controllers/fetch/drafts/{FETCH_MODULES[task]}.py "
+                                   "(module docstring removed; the task's 'draft' controller variant)")
     path = t.save(out_dir / f"{task}.json")
     for f in sorted(work.iterdir()):
         f.unlink()
@@ -330,9 +412,10 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("tasks", nargs="*", default=None, help="default: all of them")
     p.add_argument("--rlbench", action="store_true", help="only the twelve RLBench-like tasks")
+    p.add_argument("--fetch", action="store_true", help="only the four Fetch tasks")
     p.add_argument("--out", type=Path, default=DIALOGUES_DIR)
     args = p.parse_args(argv)
-    tasks = args.tasks or (list(RLBENCH_TASKS) if args.rlbench else ALL_TASKS)
+    tasks = args.tasks or (list(RLBENCH_TASKS) if args.rlbench else FETCH_TASKS if args.fetch else ALL_TASKS)
     unknown = [t for t in tasks if t not in ALL_TASKS]
     if unknown:
         p.error(f"unknown task(s) {unknown}; known: {ALL_TASKS}")

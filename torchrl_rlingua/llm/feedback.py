@@ -39,7 +39,16 @@ def auto_feedback(task: PromptTask, result: CandidateResult, phases: Optional[di
     failed = n - ok
     lines = [f"The controller succeeded in {ok} of {n} episodes ({_pct(ok / max(n, 1))})."]
     succ_lens = [length for length, s in zip(r.episode_lengths, r.successes) if s]
-    if succ_lens:
+    final = getattr(task, "success_at", "ever") == "final"
+    if final:
+        lines[-1] += (f" Every episode runs its full {result.max_steps} steps, and an episode counts as a success "
+                      "only if the goal is met at its last step.")
+        ever = getattr(r, "ever_successes", None) or r.successes
+        lost = sum(1 for e, s in zip(ever, r.successes) if e and not s)
+        if lost:
+            lines[-1] += (f" In {lost} of the failed episodes the goal was met at some step but was lost again "
+                          "before the end.")
+    elif succ_lens:
         lines[-1] += (f" Successful episodes took {sum(succ_lens) / len(succ_lens):.0f} steps on average "
                       f"(an episode is cut off after {result.max_steps} steps).")
     else:
@@ -164,6 +173,8 @@ def _behaviour_bullets(task: PromptTask, result: CandidateResult, phases: Option
             parts.append(f"phase {p}{f' ({desc})' if desc else ''} in {k}")
         out.append("the controller was still in " + ", ".join(parts) + " of them when the episode ended")
 
+    if getattr(task, "success_at", "ever") == "final":
+        return out  # every episode runs to the step limit: its length says nothing
     full = sum(1 for length, s in zip(r.episode_lengths, r.successes) if not s and length >= result.max_steps)
     wrong_way = (not has_objects) and a.get("moved_away", 0) >= 0.5 * failed
     if full >= 0.8 * failed and not stalls and not wrong_way:

@@ -71,9 +71,10 @@ def build_prompts(task: PromptTask, entry: str = "controller") -> PromptSet:
         f"- {n} [{task.input_sizes[n]}]: {extra.get(n) or fam.input_description(n)}" for n in task.inputs
     )
     out_lines, start = [], 0
+    extra_out = getattr(task, "extra_output_descriptions", {})
     for name, size, _scale in task.action_fields:
         where = f"[{start}]" if size == 1 else f"[{start}:{start + size}]"
-        desc = fam.output_description(name) or name
+        desc = extra_out.get(name) or fam.output_description(name) or name
         out_lines.append(f"- {where} {name}: {desc}")
         start += size
     p6 = _fill(fam.text("interface"), inputs=input_lines, outputs="\n".join(out_lines), **values)

@@ -94,6 +94,11 @@ class PromptTask:
         title: a one-line summary of the task (names it when its controller is another task's P-9 example).
         example_task: code-template design: the task whose shipped controller is the P-9 example
             (``None``: the family's own example).
+        gripper_locked: the fingers are locked closed although the action has a gripper entry
+            (Fetch Reach/Push/Slide): the prompts describe a fixed gripper (task file:
+            ``gripper_locked = true``).
+        success_at: how the simulator judges an episode (``"ever"`` or ``"final"``, the registered
+            task's convention); the automatic feedback says so for ``"final"`` tasks.
     """
 
     name: str
@@ -111,10 +116,12 @@ class PromptTask:
     simulator: Optional[str] = None
     title: str = ""
     example_task: Optional[str] = None
+    gripper_locked: bool = False
+    success_at: str = "ever"
 
     @property
     def has_gripper(self) -> bool:
-        return len(self.action_fields) > 1
+        return len(self.action_fields) > 1 and not self.gripper_locked
 
     @property
     def action_dim(self) -> int:
@@ -189,10 +196,11 @@ def load_task(task: str, *, design: Optional[str] = None, task_file=None) -> Pro
     if design not in family.designs:
         raise TaskFileError(f"robot family {family.name!r} does not support the {design!r} design (it has {family.designs})")
 
-    simulated, simulator = False, None
+    simulated, simulator, success_at = False, None, "ever"
     env_task = _registered(name)
     if env_task is not None:
         simulated, simulator = True, SIMULATORS.get(env_task.family, env_task.family)
+        success_at = env_task.success_at
         name = env_task.name
         sizes_all = {n: f.size for n, f in env_task.observations.fields.items()}
         env_fields = [(f.name, f.size, f.scale) for f in env_task.actions.fields]
@@ -241,6 +249,9 @@ def load_task(task: str, *, design: Optional[str] = None, task_file=None) -> Pro
         simulator=simulator,
         title=str(data.get("title", "")).strip(),
         example_task=data.get("code_template", {}).get("example_task"),
+        gripper_locked=bool(data.get("gripper_locked", False)),
+        success_at=success_at,
     )
     spec.extra_descriptions = dict(data.get("input_descriptions", {}))
+    spec.extra_output_descriptions = dict(data.get("output_descriptions", {}))
     return spec
