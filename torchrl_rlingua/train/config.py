@@ -106,6 +106,8 @@ class TrainConfig:
     """Keep the replay buffers' storage on ``device`` too (default: on the CPU, each sampled batch moved to the device)."""
     precision: Literal["fp32", "bf16"] = "fp32"
     """bf16: hidden layers under bfloat16 autocast (faster on CPUs with AMX; several times slower without)."""
+    compile: bool = False
+    """Compute the critic and actor losses with torch.compile-d functions of the same parameters (same values and gradients; optimisers, target updates and checkpoints unchanged, so a run may resume either way). Compiling takes ~1 min at the first updates; on a CPU it saves little (README, "Compiled update")."""
 
     # -- collection --------------------------------------------------------------------------------
     backend: Literal["direct", "process", "ray"] = "direct"

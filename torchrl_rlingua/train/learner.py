@@ -9,6 +9,7 @@ from torchrl.objectives import SoftUpdate
 
 from ..averaging import WeightAverage
 from ..objectives import TD3BCLoss, sample_mixed_batch
+from .compiled import CompiledTD3Update
 
 
 class TD3Learner:
@@ -17,17 +18,27 @@ class TD3Learner:
     (TD3 term + imitation), the target networks and the optional evaluation average.
 
     ``updates`` counts critic updates across resumes (it is saved in the run's progress).
+
+    ``compile=True`` computes the two losses with :class:`~.compiled.CompiledTD3Update` (compiled
+    functions of the same parameters; same values and gradients). The optimisers, ``target_update``
+    and every checkpointed state stay as they are, so a run can switch between eager and compiled
+    on resume. A dict instead of True gives ``CompiledTD3Update``'s keyword arguments (``warmup``,
+    ``torch.compile`` options such as ``backend``).
     """
 
     def __init__(self, loss: TD3BCLoss, optim_actor: torch.optim.Optimizer, optim_critic: torch.optim.Optimizer,
                  target_update: SoftUpdate, *, batch_size: int, policy_delay: int,
                  average: Optional[WeightAverage] = None, updates: int = 0,
-                 device: torch.device | str = "cpu"):
+                 device: torch.device | str = "cpu", compile: bool | dict = False):
         self.loss, self.target_update, self.average = loss, target_update, average
         self.optim_actor, self.optim_critic = optim_actor, optim_critic
         self.batch_size, self.policy_delay = batch_size, policy_delay
         self.updates = updates
         self.device = torch.device(device)
+        self.compiled = None
+        if compile:
+            self.compiled = CompiledTD3Update(loss, **(compile if isinstance(compile, dict) else {}))
+        self._losses = loss if self.compiled is None else self.compiled
 
     def update(self, rl_buffer: ReplayBuffer, llm_buffer: ReplayBuffer, n: int) -> dict:
         """``n`` updates; returns the last losses as floats (``loss_qvalue``, and once the actor has
@@ -37,13 +48,13 @@ class TD3Learner:
             td = sample_mixed_batch(rl_buffer, llm_buffer, self.batch_size)
             if td.device != self.device:
                 td = td.to(self.device, non_blocking=True)
-            loss_q, _ = self.loss.value_loss(td)
+            loss_q, _ = self._losses.value_loss(td)
             self.optim_critic.zero_grad()
             loss_q.backward()
             self.optim_critic.step()
             self.updates += 1
             if self.updates % self.policy_delay == 0:
-                loss_a, meta = self.loss.actor_loss(td)
+                loss_a, meta = self._losses.actor_loss(td)
                 self.optim_actor.zero_grad()
                 loss_a.backward()
                 self.optim_actor.step()

@@ -62,7 +62,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         progress = run.read_progress()
     learner = TD3Learner(loss, optim_actor, optim_critic, target_update, batch_size=cfg.batch_size,
                          policy_delay=cfg.policy_delay, average=average, updates=progress["updates"],
-                         device=B.resolve_device(cfg))
+                         device=B.resolve_device(cfg), compile=cfg.compile)
     logger = B.make_logger(cfg, run.logs)
 
     frames = start_frames = collector.frames
