@@ -1,6 +1,6 @@
 """Time the pieces of one RLingua/TD3 update in isolation (PandaReach, batch 256, [400, 300] MLPs).
 
-    python benchmarks/profile_update.py [--threads 1] [--precision bf16] [--cprofile] [--actor-hidden 512 512 512]
+    python benchmarks/profile_update.py [--threads 1] [--precision bf16] [--cprofile] [--actor-hidden 512 512 512] [--compiled]
 
 Fills both HER buffers with 2 000 mixed-collector steps, then reports ms per call of: a full update
 (critic step every call, actor + target step every second), the two buffer samples with HER, the
@@ -8,13 +8,18 @@ critic step, the actor step and the target update. ``--cprofile`` adds the top f
 ``--bare-critic`` also times a bare critic step on deep copies of the very same modules and batch
 (plain tensors, no TensorDict, no functional parameters) and the cost of putting TorchRL's
 functional parameters into the critic: the loss module's Python overhead over the compute.
+``--compiled`` also times the full update eager vs compiled (``TD3Learner(compile=True)``'s
+:class:`~torchrl_rlingua.train.compiled.CompiledTD3Update`), alternating ``--rounds`` times in this
+process (a loaded machine slows both alike), and reports the medians and their ratio.
 """
 from __future__ import annotations
 
 import argparse
 import copy
 import cProfile
+import json
 import pstats
+import statistics
 import time
 
 import torch
@@ -28,10 +33,11 @@ from torchrl_rlingua.controllers import load_task_controller
 from torchrl_rlingua.envs import make_task_env
 from torchrl_rlingua.models import make_exploration_policy, make_td3_actor_critic
 from torchrl_rlingua.objectives import TD3BCLoss, sample_mixed_batch
+from torchrl_rlingua.train.compiled import CompiledTD3Update
 
 
-def ms_per_call(fn, n: int = 200) -> float:
-    for i in range(20):
+def ms_per_call(fn, n: int = 200, warm: int = 20) -> float:
+    for i in range(warm):
         fn(i)
     started = time.perf_counter()
     for i in range(n):
@@ -46,6 +52,9 @@ def main(argv=None) -> None:
     p.add_argument("--cprofile", action="store_true")
     p.add_argument("--bare-critic", action="store_true",
                    help="also time a bare critic step with the same modules, and the parameter swap")
+    p.add_argument("--compiled", action="store_true",
+                   help="also time the full update eager vs compiled, alternating --rounds times")
+    p.add_argument("--rounds", type=int, default=20, help="rounds of eager/compiled timings (--compiled)")
     p.add_argument("--actor-hidden", type=int, nargs="+", default=None,
                    help="the actor's hidden sizes (default: the critics', 400 300)")
     args = p.parse_args(argv)
@@ -76,17 +85,17 @@ def main(argv=None) -> None:
         value.backward()
         optim.step()
 
-    def critic_step(_i, batch=td):
-        step(loss.value_loss(batch)[0], optim_critic)
+    def critic_step(_i, batch=td, losses=loss):
+        step(losses.value_loss(batch)[0], optim_critic)
 
-    def actor_step(_i, batch=td):
-        step(loss.actor_loss(batch)[0], optim_actor)
+    def actor_step(_i, batch=td, losses=loss):
+        step(losses.actor_loss(batch)[0], optim_actor)
 
-    def update(i):
+    def update(i, losses=loss):
         batch = sample_mixed_batch(rl_buffer, llm_buffer, 256)
-        critic_step(i, batch)
+        critic_step(i, batch, losses)
         if i % 2 == 0:
-            actor_step(i, batch)
+            actor_step(i, batch, losses)
             target_update.step()
 
     print(f"threads={args.threads} precision={args.precision} (ms per call)")
@@ -97,6 +106,28 @@ def main(argv=None) -> None:
     if args.bare_critic:
         for name, fn in bare_critic_timings(loss, actor, critic, td.exclude("controller")).items():
             print(f"  {name}: {ms_per_call(fn):.2f}")
+    if args.compiled:
+        compiled = CompiledTD3Update(loss)
+        started = time.perf_counter()
+        for i in range(4):
+            update(i, compiled)  # warm-up, then compiling
+        print(f"  compiling (first 4 updates): {time.perf_counter() - started:.1f} s")
+        runs = {"eager": [], "compiled": []}
+        cpu = {"eager": [], "compiled": []}
+        for _ in range(args.rounds):
+            for name, losses in (("eager", loss), ("compiled", compiled)):
+                started_cpu = time.process_time()
+                runs[name].append(ms_per_call(lambda i: update(i, losses), n=50, warm=5))
+                cpu[name].append((time.process_time() - started_cpu) / 55 * 1e3)
+        wall = {name: statistics.median(v) for name, v in runs.items()}
+        cpu_ms = {name: statistics.median(v) for name, v in cpu.items()}
+        paired = statistics.median(c / e for c, e in zip(runs["compiled"], runs["eager"]))
+        print(f"  update eager: {wall['eager']:.2f}, compiled: {wall['compiled']:.2f} wall "
+              f"(medians of {args.rounds} alternating rounds of 50; compiled/eager {paired:.3f}, median of the "
+              f"rounds' ratios); CPU time {cpu_ms['eager']:.2f} vs {cpu_ms['compiled']:.2f} "
+              f"({cpu_ms['compiled'] / cpu_ms['eager']:.3f})")
+        print(json.dumps({"ms_per_update_wall": wall, "ms_per_update_cpu": cpu_ms, "compiled_vs_eager_wall": paired,
+                          "runs_wall": runs, "runs_cpu": cpu, "fallbacks": compiled.fallbacks}))
     if args.cprofile:
         profile = cProfile.Profile()
         profile.runcall(lambda: [update(i) for i in range(200)])

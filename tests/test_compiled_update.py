@@ -186,3 +186,28 @@ def test_checkpoints_move_between_eager_and_compiled_runs(env, tmp_path):
     checkpoint(resumed).load(tmp_path / "compiled")
     torch.testing.assert_close(resumed.loss.state_dict(), compiled.loss.state_dict())
     torch.testing.assert_close(resumed.optim_critic.state_dict()["state"], compiled.optim_critic.state_dict()["state"])
+
+
+def test_observation_normaliser_statistics_follow_without_recompiling(env):
+    """The shared InputNormalizer's statistics are module extra state, read at every call: its first
+    update recompiles once (identity → z-score), later ones only change the inputs."""
+    from torchrl_rlingua.models import InputNormalizer, make_td3_actor_critic, observation_keys
+
+    normalizer = InputNormalizer(observation_keys(env))
+    actor, critic = make_td3_actor_critic(env, [32, 32], normalizer=normalizer)
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, deactivate_vmap=True)
+    loss.make_value_estimator(gamma=0.98)
+    compiled = CompiledTD3Update(loss, warmup=0, **FAST)
+    td = transitions(64)
+    td["controller"] = transitions(64, seed=1)
+    for step in range(6):
+        if step >= 1:
+            normalizer.update(transitions(50, seed=10 + step))
+        if step == 2:
+            graphs = counters["stats"]["unique_graphs"]
+        for name in ("value_loss", "actor_loss"):
+            torch.manual_seed(step)
+            want = getattr(loss, name)(td)[0]
+            torch.manual_seed(step)
+            torch.testing.assert_close(getattr(compiled, name)(td)[0], want, rtol=1e-5, atol=1e-6)
+    assert counters["stats"]["unique_graphs"] == graphs
