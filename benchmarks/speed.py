@@ -3,6 +3,7 @@
     pip install -e ".[bench]"                  # stable-baselines3, an optional benchmark dependency
     python benchmarks/speed.py --steps 2000 --repeats 3
     python benchmarks/speed.py --variant fp32= --variant "bf16=--precision bf16" --floor
+    python benchmarks/speed.py --variant eager= --variant "compiled=--compile" --floor
 
 Both train PandaReach with one gradient update per env step, batch 256, [400, 300] MLPs, HER
 "future" 0.8, learning starts at 100 steps; runs alternate (each ``--variant`` of ours, SB3, ...)
@@ -11,11 +12,15 @@ PyTorch TD3 update with the same networks and batch (no env, no replay buffer, n
 the compute floor a training loop cannot go below on this CPU. ``--collector`` also times collection alone: a stock
 ``torchrl.collectors.Collector`` with the exploration policy vs ``LLMMixedCollector`` (p = 0.25,
 routing into two HER buffers), and raw gymnasium stepping, alternating within one process.
+A ``--compile`` variant's rate includes compiling; ``<name>_excluding_compile_steps_per_s`` leaves
+that time out. The load average (``os.getloadavg``) before and after is recorded: on a shared
+machine, compare ratios from one invocation, not rates across invocations.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -27,7 +32,7 @@ from sweep import this_checkout_first  # benchmarks/ is on sys.path when run as 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def ours(steps: int, extra: list[str]) -> float:
+def ours(steps: int, extra: list[str]) -> dict:
     from importlib.util import module_from_spec, spec_from_file_location
     import tempfile
 
@@ -39,7 +44,8 @@ def ours(steps: int, extra: list[str]) -> float:
         # update), like SB3's ``learn``; setup, the final checkpoint and the plot are left out.
         summary = train.main(["--total-steps", str(steps), "--eval-interval", str(10 * steps), "--eval-episodes",
                               "1", "--checkpoint-interval", str(10 * steps), "--out", out, "--no-progress", *extra])
-        return summary["steps_per_second"]
+        # With --compile, the loop's time includes compiling (the first updates): also reported apart.
+        return {"steps_per_s": summary["steps_per_second"], "compile_s": summary.get("compile_seconds", 0.0)}
 
 
 def sb3(steps: int, extra: list[str]) -> float:
@@ -220,14 +226,26 @@ def main(argv=None) -> None:
         return
     variants = dict(v.split("=", 1) for v in args.variant) if args.variant else {"ours": " ".join(extra)}
     results = {name: [] for name in [*variants, "sb3"]}
+    compile_s = {name: [] for name in variants}
+    load_before = os.getloadavg()
     for _ in range(args.repeats):
         for name in results:
             which, run_args = ("sb3", []) if name == "sb3" else ("ours", variants[name].split())
-            results[name].append(in_subprocess(which, args.steps, run_args))
-            print(f"{name}: {results[name][-1]:.1f} steps/s", flush=True)
+            out = in_subprocess(which, args.steps, run_args)
+            rate = out["steps_per_s"] if isinstance(out, dict) else out
+            results[name].append(rate)
+            if isinstance(out, dict):
+                compile_s[name].append(out["compile_s"])
+            print(f"{name}: {rate:.1f} steps/s", flush=True)
     report = {f"{name}_steps_per_s": statistics.median(v) for name, v in results.items()}
     for name in variants:
         report[f"{name}_vs_sb3"] = report[f"{name}_steps_per_s"] / report["sb3_steps_per_s"]
+        if any(compile_s[name]):
+            rates = [args.steps / (args.steps / r - c) for r, c in zip(results[name], compile_s[name])]
+            report[f"{name}_compile_s"] = statistics.median(compile_s[name])
+            report[f"{name}_excluding_compile_steps_per_s"] = statistics.median(rates)
+            report[f"{name}_excluding_compile_vs_sb3"] = statistics.median(rates) / report["sb3_steps_per_s"]
+    report["load_average_1_5_15min"] = {"before": load_before, "after": os.getloadavg()}
     report["runs"] = results
     report["cpu"] = cpu_description()
     if args.floor:

@@ -91,6 +91,8 @@ def main(argv=None) -> dict:
     summary = {"final_success": evals[-1]["success"], "frames": frames, "finished": True,
                "steps_per_second": frames / (time.time() - started), "out": str(run.path),
                "routed_llm": collector.router.routed_llm, "routed_rl": collector.router.routed_rl}
+    if learner.compiled is not None:
+        summary["compile_seconds"] = learner.compiled.compile_seconds  # within steps_per_second's time
     run.write_summary(summary)
     print(json.dumps(summary))
     return summary

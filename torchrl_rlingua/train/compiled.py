@@ -124,6 +124,8 @@ class CompiledTD3Update:
         self._done = ("next", estimator_keys.done)
         self._skip_keys = [*loss._loss_mask_keys(), estimator_keys.steps_to_next_obs]
         self.fallbacks = 0
+        #: Seconds of the updates that compiled (measured by TD3Learner; the warm-up ones included).
+        self.compile_seconds = 0.0
         options = {"fullgraph": True, "dynamic": False, **compile_kwargs}
         actor, critic = loss.actor_network.module, loss.qvalue_network.module
         self._value = _Warm(functools.partial(
@@ -142,6 +144,11 @@ class CompiledTD3Update:
 
     def _scalar(self, value: float) -> torch.Tensor:
         return torch.tensor(float(value), dtype=torch.float32, device=self.loss.max_action.device)
+
+    @property
+    def ready(self) -> bool:
+        """Both functions have run compiled once (their forward and backward graphs are built)."""
+        return all(f.calls > f.warmup for f in (self._value, self._actor))
 
     @property
     def compiled_calls(self) -> int:

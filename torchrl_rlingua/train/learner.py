@@ -1,6 +1,7 @@
 """`TD3Learner`: RLingua's gradient updates from the two replay buffers."""
 from __future__ import annotations
 
+import time
 from typing import Optional
 
 import torch
@@ -45,6 +46,8 @@ class TD3Learner:
         stepped ``loss_actor_total``, ``loss_imitation``, ``loss_label``)."""
         metrics = {}
         for _ in range(n):
+            compiling = self.compiled is not None and not self.compiled.ready
+            started = time.perf_counter() if compiling else 0.0
             td = sample_mixed_batch(rl_buffer, llm_buffer, self.batch_size)
             if td.device != self.device:
                 td = td.to(self.device, non_blocking=True)
@@ -63,4 +66,6 @@ class TD3Learner:
                     self.average.update(self.loss.actor_network_params)
                 metrics.update(loss_actor_total=loss_a, loss_imitation=meta["loss_imitation"], loss_label=meta["loss_label"])
             metrics["loss_qvalue"] = loss_q
+            if compiling:
+                self.compiled.compile_seconds += time.perf_counter() - started
         return {k: float(v.detach()) for k, v in metrics.items()}

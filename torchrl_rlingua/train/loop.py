@@ -140,5 +140,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
                "controller_failures": collector.controller_failures, "routed_llm": collector.router.routed_llm,
                "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames,
                "controller_success": progress.get("controller_success")}
+    if learner.compiled is not None:
+        summary["compile_seconds"] = learner.compiled.compile_seconds  # within steps_per_second's time
     run.write_summary(summary)
     return summary
