@@ -14,7 +14,7 @@ are the same whether a run trains eager or compiled, so either can resume the ot
 
 What can vary during a run is an argument, not a constant of the graph: ``lambda_im`` and
 ``lambda_label`` are read from the loss at every call and passed as 0-d tensors, so a schedule that
-changes them takes effect at once and recompiles nothing. The exploration-free target noise is
+changes them takes effect at once and recompiles nothing. The target-policy smoothing noise is
 drawn outside the compiled code, with the same ``torch.randn_like`` call as ``TD3Loss.value_loss``,
 so a seeded compiled run draws the same random numbers as the eager one.
 
@@ -93,7 +93,17 @@ class CompiledTD3Update:
     ``q_filter``, ``normalize_q``, ``lambda_label``, ``action_weights``, HER flags, bf16 autocast
     inside the networks, a shared :class:`~torchrl_rlingua.models.InputNormalizer`). A batch the
     functions do not cover (prioritised-replay weights, a loss mask, ``steps_to_next_obs``) goes
-    to the loss's own eager methods; ``fallbacks`` counts those calls.
+    to the loss's own eager methods; ``fallbacks`` counts those calls. Read at every call: the
+    parameters, ``lambda_im``, ``lambda_label`` (0 leaves the labels out: one recompilation),
+    ``critic_uses_controller_data``, gamma and the action bounds; read once, here: the keys,
+    ``q_filter``, ``normalize_q``, ``policy_noise``, ``noise_clip`` and ``loss_function``.
+    ``state_action_value_actor`` holds the first critic's values only (as the loss's fused path).
+
+    TorchDynamo caches compiled code per function, at most ``torch._dynamo.config.recompile_limit``
+    (8) variants: one instance per process (a training run) is the intended use; call
+    ``torch._dynamo.reset()`` before building many in one process (tests do). Inductor's CPU
+    backend needs a C++ compiler; it caches what it built on disk, so only a machine's first
+    compile is slow (~1 min, then seconds).
 
     Args:
         loss: the loss (after ``make_value_estimator`` and ``.to(device)``), with TD0 targets.
