@@ -37,7 +37,7 @@ def env():
     return make_panda_env("PandaReach", seed=0)
 
 
-def transitions(n, *, relabel=False, labels=False, seed=0):
+def transitions(n, *, relabel=False, labels=False, solved=False, seed=0):
     g = torch.Generator().manual_seed(seed)
     td = TensorDict(
         observation=torch.randn(n, 6, generator=g), desired_goal=torch.randn(n, 3, generator=g),
@@ -48,6 +48,8 @@ def transitions(n, *, relabel=False, labels=False, seed=0):
         batch_size=[n])
     if relabel:
         td["her", "relabelled"] = torch.rand(n, 1, generator=g) < 0.5
+    if solved:
+        td["episode_success"] = torch.rand(n, 1, generator=g) < 0.6
     if labels:
         td["controller_action"] = torch.rand(n, 3, generator=g) * 2 - 1
         td["controller_ok"] = torch.rand(n, 1, generator=g) < 0.8
@@ -97,13 +99,13 @@ def test_same_losses_and_gradients_as_the_eager_loss_inductor(env):
 
 @pytest.mark.parametrize("options", [
     dict(critic_uses_controller_data=True, lambda_label=0.5, normalize_q=True, action_weights=[1.0, 2.0, 0.5]),
-    dict(q_filter=True, lambda_im=2.0),
-], ids=["controller-data-labels-normalised", "q-filter"])
+    dict(q_filter=True, lambda_im=2.0, imitate_successes=True),
+], ids=["controller-data-labels-normalised", "q-filter-successes"])
 def test_same_losses_and_gradients_with_every_loss_option(env, options):
     loss = make_loss(env, **options)
     compiled = CompiledTD3Update(loss, warmup=0, **FAST)
     td = transitions(64, relabel=True, labels=True)
-    td["controller"] = transitions(64, relabel=True, seed=1)
+    td["controller"] = transitions(64, relabel=True, solved=True, seed=1)
     assert_same(loss, loss, compiled, td, seed=0)
     del td["controller"]  # early training: no controller data yet
     assert_same(loss, loss, compiled, td, seed=1)
@@ -116,14 +118,13 @@ def test_lambda_changes_take_effect_without_recompiling(env):
     td["controller"] = transitions(64, seed=1)
     compiled.actor_loss(td)
     graphs = counters["stats"]["unique_graphs"]
-    for lambda_im, lambda_label in [(0.0, 1.0), (3.0, 0.25), (0.5, 0.0), (1.0, 1.0)]:
+    for lambda_im, lambda_label in [(0.0, 1.0), (3.0, 0.25), (0.5, 0.0), (0.0, 0.0), (1.0, 1.0)]:  # as --schedule trust
         loss.lambda_im, loss.lambda_label = lambda_im, lambda_label
         want, want_meta = loss.actor_loss(td)
         got, got_meta = compiled.actor_loss(td)
         torch.testing.assert_close(got, want, rtol=1e-5, atol=1e-6)
         torch.testing.assert_close(got_meta["loss_imitation"], want_meta["loss_imitation"], rtol=1e-5, atol=1e-6)
-    # lambda_label = 0 leaves the labels out (an input less): that one recompiles, λ values never do.
-    assert counters["stats"]["unique_graphs"] - graphs <= 1
+    assert counters["stats"]["unique_graphs"] == graphs
 
 
 def buffers(n=512, llm=True):

@@ -34,6 +34,7 @@ from torchrl.objectives.utils import distance_loss
 from torchrl.objectives.value import TD0Estimator
 
 from ..objectives import TD3BCLoss
+from ..objectives.imitation import both
 
 
 def _module_params(params: TensorDictBase) -> dict[str, torch.Tensor]:
@@ -90,12 +91,14 @@ class CompiledTD3Update:
     ``loss_label`` and ``state_action_value_actor`` as :meth:`TD3BCLoss.actor_loss`.
 
     Supported: everything the training CLI configures (``critic_uses_controller_data``,
-    ``q_filter``, ``normalize_q``, ``lambda_label``, ``action_weights``, HER flags, bf16 autocast
-    inside the networks, a shared :class:`~torchrl_rlingua.models.InputNormalizer`). A batch the
+    ``q_filter``, ``normalize_q``, ``lambda_label``, ``action_weights``, ``imitate_successes``,
+    HER flags, bf16 autocast inside the networks, a shared
+    :class:`~torchrl_rlingua.models.InputNormalizer`). A batch the
     functions do not cover (prioritised-replay weights, a loss mask, ``steps_to_next_obs``) goes
     to the loss's own eager methods; ``fallbacks`` counts those calls. Read at every call: the
-    parameters, ``lambda_im``, ``lambda_label`` (0 leaves the labels out: one recompilation),
-    ``critic_uses_controller_data``, gamma and the action bounds; read once, here: the keys,
+    parameters, ``lambda_im`` and ``lambda_label`` (as tensors: the ``trust`` schedule's changes,
+    down to 0, recompile nothing), ``critic_uses_controller_data``, ``imitate_successes``, gamma
+    and the action bounds; read once, here: the keys,
     ``q_filter``, ``normalize_q``, ``policy_noise``, ``noise_clip`` and ``loss_function``.
     ``state_action_value_actor`` holds the first critic's values only (as the loss's fused path).
 
@@ -199,11 +202,11 @@ class CompiledTD3Update:
         if ctrl_batch is not None:
             ctrl_obs = tuple(ctrl_batch.get(k) for k in self._actor_in)
             ctrl_action = ctrl_batch.get(keys.controller_action)
-            ctrl_original = _original(ctrl_batch, keys.relabelled)
+            ctrl_original = both(_original(ctrl_batch, keys.relabelled), loss._successful(ctrl_batch))
             if loss.q_filter:
                 ctrl_critic = tuple(ctrl_batch.get(k) for k in self._critic_in if k != keys.action)
         label = label_mask = None
-        if loss.lambda_label != 0 and rl_batch.get(keys.controller_label, None) is not None:
+        if rl_batch.get(keys.controller_label, None) is not None:  # even at lambda_label = 0: no recompiling
             label = rl_batch.get(keys.controller_label)
             label_mask = rl_batch.get(keys.controller_label_ok).reshape(rl_batch.shape[0]).bool()
             original = _original(rl_batch, keys.relabelled)
@@ -265,9 +268,9 @@ def _actor_loss(actor, critic, action_at: int, q_filter: bool, normalize_q: bool
         weight = None
         if q_filter:
             with torch.no_grad():
-                both = tuple(torch.cat([c, c], 0) for c in ctrl_critic)
+                twice = tuple(torch.cat([c, c], 0) for c in ctrl_critic)
                 candidates = torch.cat([ctrl_action, actions[n_rl:].detach()], 0)
-                q = _call(critic, first, _with_action(both, action_at, candidates)).squeeze(-1)
+                q = _call(critic, first, _with_action(twice, action_at, candidates)).squeeze(-1)
                 weight = (q[: ctrl_action.shape[0]] > q[ctrl_action.shape[0]:]).float()
         imitation = lambda_im * _mse(actions[n_rl:], ctrl_action, dim_weights, weight, ctrl_original)
     label_term = torch.zeros((), device=loss.device)
