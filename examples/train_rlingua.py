@@ -61,7 +61,8 @@ def main(argv=None) -> dict:
     optim_actor, optim_critic = B.make_optimizers(cfg, loss)
     average = B.make_weight_average(cfg, loss)
     learner = TD3Learner(loss, optim_actor, optim_critic, target_update, batch_size=cfg.batch_size,
-                         policy_delay=cfg.policy_delay, average=average, device=B.resolve_device(cfg))
+                         policy_delay=cfg.policy_delay, average=average, device=B.resolve_device(cfg),
+                         compile=cfg.compile)
 
     logger = B.make_logger(cfg, run.logs)
     evaluator = TrainingEvaluator(B.make_env(cfg), nets.acting_actor, episodes=cfg.eval_episodes, seed=cfg.seed,
@@ -90,6 +91,8 @@ def main(argv=None) -> dict:
     summary = {"final_success": evals[-1]["success"], "frames": frames, "finished": True,
                "steps_per_second": frames / (time.time() - started), "out": str(run.path),
                "routed_llm": collector.router.routed_llm, "routed_rl": collector.router.routed_rl}
+    if learner.compiled is not None:
+        summary["compile_seconds"] = learner.compiled.compile_seconds  # within steps_per_second's time
     run.write_summary(summary)
     print(json.dumps(summary))
     return summary

@@ -62,7 +62,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         progress = run.read_progress()
     learner = TD3Learner(loss, optim_actor, optim_critic, target_update, batch_size=cfg.batch_size,
                          policy_delay=cfg.policy_delay, average=average, updates=progress["updates"],
-                         device=B.resolve_device(cfg))
+                         device=B.resolve_device(cfg), compile=cfg.compile)
     logger = B.make_logger(cfg, run.logs)
 
     frames = start_frames = collector.frames
@@ -140,5 +140,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
                "controller_failures": collector.controller_failures, "routed_llm": collector.router.routed_llm,
                "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames,
                "controller_success": progress.get("controller_success")}
+    if learner.compiled is not None:
+        summary["compile_seconds"] = learner.compiled.compile_seconds  # within steps_per_second's time
     run.write_summary(summary)
     return summary
