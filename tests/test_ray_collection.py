@@ -23,10 +23,19 @@ make_env = functools.partial(make_task_env, "PandaReach", seed=0)
 
 
 @pytest.fixture(scope="module")
-def local_ray():
+def local_ray(monkeypatch_module):
+    # Ray starts its workers at nice 15 by default: on a machine loaded by other jobs they then get
+    # ~2 % of a core and the test stalls at the workers' start (measured: no batch in 7 minutes).
+    monkeypatch_module.setenv("RAY_worker_niceness", "0")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
     yield
     ray.shutdown()
+
+
+@pytest.fixture(scope="module")
+def monkeypatch_module():
+    with pytest.MonkeyPatch.context() as mp:
+        yield mp
 
 
 def build(total):

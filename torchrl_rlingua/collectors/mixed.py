@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import inspect
 from collections import OrderedDict
+from datetime import timedelta
 from typing import Callable, Iterator
 
 from tensordict import TensorDictBase
@@ -15,6 +16,20 @@ from ..data.her import GoalStore
 from .mixer import ControllerMixer
 from .router import TransitionRouter
 from .selector import DecayingBernoulliSelector
+
+
+#: How long the learner waits for Ray workers at the weight-sync rendezvous and at each weight push.
+RAY_WEIGHT_SYNC_TIMEOUT = timedelta(minutes=10)
+
+
+def _allow_slow_ray_workers() -> None:
+    """Raise TorchRL's 60 s torch.distributed timeout for Ray weight sync (a module constant, read when
+    the process group is made): a worker that imports torch, torchrl and a simulator on a loaded
+    machine can take longer than that to join, and the learner then fails with ``DistStoreError``."""
+    from torchrl.weight_update import _ray
+
+    if getattr(_ray, "_DIST_TIMEOUT", RAY_WEIGHT_SYNC_TIMEOUT) < RAY_WEIGHT_SYNC_TIMEOUT:
+        _ray._DIST_TIMEOUT = RAY_WEIGHT_SYNC_TIMEOUT
 
 
 class LLMMixedCollector(BaseCollector):
@@ -107,8 +122,14 @@ class LLMMixedCollector(BaseCollector):
         """The wrapped TorchRL collector (built on first use on the Ray backend)."""
         if self._inner is None:
             frames = int(self.selector.frames)
+            if self._on_ray:
+                _allow_slow_ray_workers()
             self._inner = self._build_inner()
             self.selector.set_frames(frames)  # its construction probes the policy
+            if self._on_ray:
+                # Set up the weight sync while the workers are idle: begun after the first batch, its
+                # rendezvous queues behind the workers' next collection and can stall for minutes.
+                self._inner.update_policy_weights_()
             if self._seed is not None:
                 self._inner.set_seed(*self._seed)
             if self._inner_state is not None:

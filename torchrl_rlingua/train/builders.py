@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import os
 from typing import NamedTuple, Optional
 
 import torch
@@ -156,7 +157,13 @@ def collector_backend(cfg: TrainConfig) -> dict:
             import ray  # noqa: F401
         except ImportError:
             raise ConfigError("--backend ray needs Ray: pip install 'torchrl-rlingua[distributed]'") from None
-        options["ray_init_config"] = {"address": cfg.ray_address} if cfg.ray_address else {}
+        if cfg.ray_address:
+            options["ray_init_config"] = {"address": cfg.ray_address}
+        else:
+            # A local instance: Ray's default worker niceness (15) starves the collectors of CPU
+            # whenever anything else runs on the machine; they are this run's env steppers.
+            os.environ.setdefault("RAY_worker_niceness", "0")
+            options["ray_init_config"] = {}
     return options
 
 
