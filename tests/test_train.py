@@ -1,5 +1,6 @@
 """End-to-end runs of the trainer (``rlingua train``; small budgets), checkpoints and resumes."""
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -233,3 +234,16 @@ def test_on_cuda_the_learner_is_on_the_gpu_and_the_envs_act_on_the_cpu(tmp_path)
                                   "--eval-episodes", "2", "--learning-starts", "50", "--batch-size", "32",
                                   "--out", str(tmp_path), "--no-progress"])
     assert summary["finished"]
+
+
+def test_a_cli_run_writes_a_plain_log_without_colour_codes_or_simulator_noise(tmp_path):
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "torchrl_rlingua", "train", "--task", "PandaReach", "--total-steps", "150",
+                          "--eval-interval", "150", "--eval-episodes", "2", "--no-progress", "--out", str(tmp_path / "run")],
+                         capture_output=True, text=True, timeout=600, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert out.returncode == 0, out.stderr[-2000:]
+    text = out.stdout + out.stderr
+    assert "\033[" not in text and "argv[0]" not in text and "Initialized LazyTensorStorage" not in text, text[:2000]
+    assert (tmp_path / "run" / "summary.json").exists()

@@ -24,6 +24,19 @@ from .run_dir import RunDir
 from .trust import ControllerTrust
 
 
+def plain_torchrl_log() -> None:
+    """TorchRL's console logger without its INFO chatter, and without colour codes unless stdout is a
+    terminal (a run's ``log.txt`` is usually a redirected stdout)."""
+    import logging
+    import sys
+
+    log = logging.getLogger("torchrl")
+    log.setLevel(max(log.level, logging.WARNING))
+    if not sys.stdout.isatty():
+        for handler in log.handlers:
+            handler.setFormatter(logging.Formatter("%(asctime)s [%(name)s][%(levelname)s] %(message)s"))
+
+
 def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict:
     """Train; return the summary (also printed as the last JSON line by ``rlingua train``).
 
@@ -37,6 +50,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     if has_checkpoint and not cfg.resume:
         raise ConfigError(f"--out {run.path} already holds a run: pass --resume to continue it, or choose another --out")
     run.write_metadata(resolved, argv)
+    plain_torchrl_log()
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
 
