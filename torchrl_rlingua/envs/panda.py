@@ -115,6 +115,20 @@ def make_panda_env(task: str, *, seed: int | None = None, device: str = "cpu",
     return build_env(spec, seed=seed, device=device, max_episode_steps=max_episode_steps, render_mode=render_mode)
 
 
+#: imperfect controller variants per task (torchrl_rlingua/controllers/panda/variants; issue 23 §1)
+_CONTROLLER_VARIANTS = {
+    "PandaReach": ("xy-swapped", "safety-floor"),
+    "PandaPush": ("draft", "standoff-at-face", "short-standoff"),
+    "PandaPickAndPlace": ("draft", "tight-held-width", "high-grasp"),
+    "PandaSlide": ("draft", "soft-strike", "finger-width"),
+    "PandaStack": ("draft", "strict-placed", "loose-grip"),
+}
+
+
+def _ident(variant: str) -> str:
+    return variant.replace("-", "_").replace(".", "_")
+
+
 def _register() -> None:
     import functools
 
@@ -129,7 +143,9 @@ def _register() -> None:
             success_at="ever",
             terminates_on_success=True,
             goal=GoalSpec(threshold=PANDA_DISTANCE_THRESHOLDS[name]),
-            controllers={"polished": f"torchrl_rlingua.controllers.panda.{_CONTROLLER_MODULES[name]}:controller"},
+            controllers={"polished": f"torchrl_rlingua.controllers.panda.{_CONTROLLER_MODULES[name]}:controller",
+                         **{v: f"torchrl_rlingua.controllers.panda.variants.{_CONTROLLER_MODULES[name]}_{_ident(v)}:controller"
+                            for v in _CONTROLLER_VARIANTS[name]}},
             prompt_task=name,
             aliases=(name[len("Panda"):],),
             description=f"panda-gym {name}-v3",

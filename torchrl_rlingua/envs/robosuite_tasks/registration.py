@@ -73,6 +73,19 @@ def make_gym_env(task: str, *, seed=None, **kwargs):
     return gym_env_class(task)(seed=seed, **kwargs)
 
 
+#: imperfect controller variants per task (torchrl_rlingua/controllers/rlbench/variants; issue 23 §1)
+_CONTROLLER_VARIANTS = {
+    "push_button": ("draft", "offset-2.2cm", "offset-2cm"),
+    "open_drawer": ("draft", "high-grasp-1.5cm", "high-grasp"),
+    "put_item_in_container": ("draft", "low-transit-7cm", "low-transit"),
+    "take_usb_out_of_computer": ("draft", "high-grasp-1.05cm", "high-grasp"),
+}
+
+
+def _ident(variant: str) -> str:
+    return variant.replace("-", "_").replace(".", "_")
+
+
 def _register() -> None:
     for task, (_, _, roles) in RLBENCH_TASK_TABLE.items():
         register_task(TaskSpec(
@@ -85,7 +98,9 @@ def _register() -> None:
             success_at="ever",
             terminates_on_success=True,
             goal=None,
-            controllers={"polished": f"torchrl_rlingua.controllers.rlbench.{task}:controller"},
+            controllers={"polished": f"torchrl_rlingua.controllers.rlbench.{task}:controller",
+                         **{v: f"torchrl_rlingua.controllers.rlbench.variants:{task}_{_ident(v)}"
+                            for v in _CONTROLLER_VARIANTS.get(task, ())}},
             controller_primitives="torchrl_rlingua.controllers.rlbench.primitives",
             prompt_task=task,
             object_roles=roles,
