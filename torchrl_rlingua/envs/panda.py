@@ -121,7 +121,7 @@ _CONTROLLER_VARIANTS = {
     "PandaPush": ("draft", "standoff-at-face", "short-standoff"),
     "PandaPickAndPlace": ("draft", "tight-held-width", "high-grasp"),
     "PandaSlide": ("draft", "soft-strike", "finger-width"),
-    "PandaStack": ("draft", "strict-placed", "loose-grip"),
+    "PandaStack": ("draft", "strict-placed", "nominal-grip", "loose-grip"),
 }
 
 

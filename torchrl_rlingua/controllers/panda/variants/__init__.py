@@ -21,7 +21,7 @@ VARIANTS = {
     "PandaPush": ("draft", "standoff-at-face", "short-standoff"),
     "PandaPickAndPlace": ("draft", "tight-held-width", "high-grasp"),
     "PandaSlide": ("draft", "soft-strike", "finger-width"),
-    "PandaStack": ("draft", "strict-placed", "loose-grip"),
+    "PandaStack": ("draft", "strict-placed", "nominal-grip", "loose-grip"),
 }
 
 #: ``{task: {0.2: variant, 0.5: variant}}``: the variant calibrated near each success rate alone.
@@ -30,5 +30,5 @@ CALIBRATED = {
     "PandaPush": {0.2: "standoff-at-face", 0.5: "short-standoff"},
     "PandaPickAndPlace": {0.2: "tight-held-width", 0.5: "high-grasp"},
     "PandaSlide": {0.2: "soft-strike", 0.5: "finger-width"},
-    "PandaStack": {0.2: "strict-placed", 0.5: "loose-grip"},
+    "PandaStack": {0.2: "nominal-grip", 0.5: "loose-grip"},
 }

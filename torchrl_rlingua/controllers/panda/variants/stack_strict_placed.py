@@ -1,6 +1,6 @@
 """PandaStack controller variant ``"strict-placed"``: the polished controller with ONE declared LLM mistake.
 
-Calibrated: the ~0.2 variant of PandaStack (see ``CALIBRATED`` in this package's ``__init__``).
+Not calibrated (an extra one-mistake variant; PandaStack's ~0.2 variant is ``nominal-grip``).
 
 Mistake: the 'object1 is placed' threshold is 3 mm: a cube set down 3-10 mm off target counts as not placed, so the controller keeps picking it up again (a threshold that oscillates).
 

@@ -1,18 +1,18 @@
-"""open_drawer controller variant ``"high-grasp-1.5cm"``: the polished controller with ONE declared LLM mistake.
+"""open_drawer controller variant ``"high-grasp-1.4cm"``: the polished controller with ONE declared LLM mistake.
 
 Calibrated: the ~0.2 variant of open_drawer (see ``CALIBRATED`` in this package's ``__init__``).
 
-Mistake: a wrong grasp height: the fingers close 1.5 cm above the bar's centre (the LLM aimed at the top of the handle).
+Mistake: a wrong grasp height: the fingers close 1.4 cm above the bar's centre (the LLM aimed at the top of the handle).
 
 How it fails: @FAILURE@
 
 Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
-with ``python -m torchrl_rlingua controller open_drawer --episodes 100 --variant high-grasp-1.5cm``.
+with ``python -m torchrl_rlingua controller open_drawer --episodes 100 --variant high-grasp-1.4cm``.
 """
 import numpy as np
 
 HOLD_TOL = 0.025
-GRASP_DZ = 0.015  # m, WRONG: grasp height 1.5 cm above the bar (0.3 cm below in the polished one)
+GRASP_DZ = 0.014  # m, WRONG: grasp height 1.4 cm above the bar (0.3 cm below in the polished one)
 
 
 def controller(gripper_position, gripper_euler, gripper_open, handle_position, handle_euler):
