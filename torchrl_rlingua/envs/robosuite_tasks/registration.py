@@ -76,9 +76,9 @@ def make_gym_env(task: str, *, seed=None, **kwargs):
 #: imperfect controller variants per task (torchrl_rlingua/controllers/rlbench/variants; issue 23 §1)
 _CONTROLLER_VARIANTS = {
     "push_button": ("draft", "offset-2.2cm", "offset-2cm"),
-    "open_drawer": ("draft", "high-grasp-1.4cm", "high-grasp"),
+    "open_drawer": ("draft", "high-grasp-1.25cm", "high-grasp"),
     "put_item_in_container": ("draft", "low-transit-7cm", "low-transit"),
-    "take_usb_out_of_computer": ("draft", "high-grasp-1.03cm", "high-grasp"),
+    "take_usb_out_of_computer": ("draft", "high-grasp-1.04cm", "high-grasp"),
 }
 
 

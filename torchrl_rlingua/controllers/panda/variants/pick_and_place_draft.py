@@ -4,9 +4,13 @@ Where it comes from: round 0 of ``torchrl_rlingua/llm/dialogues/PandaPickAndPlac
 ``python -m torchrl_rlingua synthesize PandaPickAndPlace --replay torchrl_rlingua/llm/dialogues --out out/pick_and_place``
 (``out/pick_and_place/round_0.py``; the header comments dropped, the code unchanged).
 
-What is wrong with it: @WRONG@
+What is wrong with it: it closes the fingers only while already carrying (no grasp phase that waits
+for them to shut), so the cube is dragged or left behind as the hand flies off; a cube that slips is
+not re-approached from above. Of the 27 failed episodes: the object never moved in 3; the object was
+lifted at some point in 23; the object ended off the table in 10; mean final gripper-object distance
+20.9 cm; mean final object-target distance 37.9 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.73 over 100 seeded episodes (seeds 0..99), mean episode length 24.1 steps,
 with ``python -m torchrl_rlingua controller PandaPickAndPlace --episodes 100 --variant draft``.
 """
 # rlingua-task: PandaPickAndPlace

@@ -4,9 +4,12 @@ Calibrated: the ~0.5 variant of PandaPickAndPlace (see ``CALIBRATED`` in this pa
 
 Mistake: a wrong grasp height: the fingers close 1.8 cm above the cube's centre (the LLM aimed the fingertips at the cube's top face).
 
-How it fails: @FAILURE@
+How it fails: the fingers close on the cube's upper edge: either they slip off it (the cube never
+moves) or the cube is carried briefly and drops. Of the 47 failed episodes: the object never moved
+in 16; the object was lifted at some point in 12; the object ended off the table in 3; mean final
+gripper-object distance 6.1 cm; mean final object-target distance 26.8 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.53 over 100 seeded episodes (seeds 0..99), mean episode length 31.9 steps,
 with ``python -m torchrl_rlingua controller PandaPickAndPlace --episodes 100 --variant high-grasp``.
 """
 import numpy as np

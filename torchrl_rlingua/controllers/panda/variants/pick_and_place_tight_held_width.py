@@ -4,9 +4,14 @@ Calibrated: the ~0.2 variant of PandaPickAndPlace (see ``CALIBRATED`` in this pa
 
 Mistake: the 'cube is held' test expects the fingers at least 3.95 cm apart (the cube's nominal width), but squeezed fingers read a little less, so a held cube is mostly not recognised as held.
 
-How it fails: @FAILURE@
+How it fails: the grasp closes correctly, but the held test fails, so the carry phase never starts:
+the controller keeps commanding the grasp (or re-descends) with the cube between its fingers until
+the time-out; it succeeds mostly when the target is within 5 cm of the cube's start or the finger
+reading happens to exceed 3.95 cm. Of the 84 failed episodes: the object never moved in 46; the
+object was lifted at some point in 1; mean final gripper-object distance 0.5 cm; mean final object-
+target distance 17.6 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.16 over 100 seeded episodes (seeds 0..99), mean episode length 44.4 steps,
 with ``python -m torchrl_rlingua controller PandaPickAndPlace --episodes 100 --variant tight-held-width``.
 """
 import numpy as np

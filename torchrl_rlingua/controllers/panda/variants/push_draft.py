@@ -4,9 +4,13 @@ Where it comes from: round 0 of ``torchrl_rlingua/llm/dialogues/PandaPush.json``
 ``python -m torchrl_rlingua synthesize PandaPush --replay torchrl_rlingua/llm/dialogues --out out/push``
 (``out/push/round_0.py``; the header comments dropped, the code unchanged).
 
-What is wrong with it: @WRONG@
+What is wrong with it: it flies straight to the pre-push point at table height (no go-around: it
+drags the cube along when the cube is in the way), and then pushes towards the target until the
+*gripper* reaches it, driving the cube past the target and often off the table. Of the 62 failed
+episodes: the object ended off the table in 28; mean final gripper-object distance 24.0 cm; mean
+final object-target distance 58.2 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.38 over 100 seeded episodes (seeds 0..99), mean episode length 33.4 steps,
 with ``python -m torchrl_rlingua controller PandaPush --episodes 100 --variant draft``.
 """
 # rlingua-task: PandaPush

@@ -4,9 +4,11 @@ Calibrated: the ~0.5 variant of PandaPush (see ``CALIBRATED`` in this package's 
 
 Mistake: the pre-push point is 2.8 cm behind the cube's centre instead of 5 cm (half a cube plus 'a few millimetres' of clearance, forgetting the fingers' own thickness).
 
-How it fails: @FAILURE@
+How it fails: as standoff-at-face, less often: in diagonal pushes the fingers land on the cube's
+corner and the controller stalls there until the time-out. Of the 59 failed episodes: mean final
+gripper-object distance 3.9 cm; mean final object-target distance 14.3 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.41 over 100 seeded episodes (seeds 0..99), mean episode length 38.3 steps,
 with ``python -m torchrl_rlingua controller PandaPush --episodes 100 --variant short-standoff``.
 """
 import numpy as np

@@ -4,9 +4,13 @@ Calibrated: the ~0.2 variant of PandaPush (see ``CALIBRATED`` in this package's 
 
 Mistake: the pre-push point is 2 cm behind the cube's centre -- the cube's face -- instead of 5 cm: the distance was meant from the face but used from the centre.
 
-How it fails: @FAILURE@
+How it fails: the fingers come down on the cube's edge instead of behind it (worst when pushing
+diagonally, the cube's corner reaching further out): resting on or tilting the cube they never meet
+the 'low and behind' push condition, and the episode times out with the fingers about 3 cm from the
+cube centre. Of the 73 failed episodes: mean final gripper-object distance 3.4 cm; mean final
+object-target distance 17.8 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.27 over 100 seeded episodes (seeds 0..99), mean episode length 41.8 steps,
 with ``python -m torchrl_rlingua controller PandaPush --episodes 100 --variant standoff-at-face``.
 """
 import numpy as np

@@ -4,9 +4,11 @@ Calibrated: the ~0.5 variant of PandaReach (see ``CALIBRATED`` in this package's
 
 Mistake: a safety floor: the commanded height never goes below 20 cm, to 'keep clear of the table'.
 
-How it fails: @FAILURE@
+How it fails: every target lower than 15 cm (about half of them: PandaReach draws heights in 0..30
+cm) is never reached: the hand hovers above it at 20 cm until the time-out. Of the 49 failed
+episodes: mean final gripper-target distance 13.6 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.51 over 100 seeded episodes (seeds 0..99), mean episode length 25.7 steps,
 with ``python -m torchrl_rlingua controller PandaReach --episodes 100 --variant safety-floor``.
 """
 import numpy as np

@@ -4,9 +4,13 @@ Where it comes from: round 0 of ``torchrl_rlingua/llm/dialogues/PandaSlide.json`
 ``python -m torchrl_rlingua synthesize PandaSlide --replay torchrl_rlingua/llm/dialogues --out out/slide``
 (``out/slide/round_0.py``; the header comments dropped, the code unchanged).
 
-What is wrong with it: @WRONG@
+What is wrong with it: it strikes with the flat face of the finger block at full speed whatever the
+direction (a flat face sends the puck straight ahead, not towards the target) and from a 6 cm run-
+up, so only targets nearly straight ahead are hit; the rest of the pucks slide off the table. Of the
+65 failed episodes: the object never moved in 4; the object ended off the table in 58; mean final
+gripper-object distance 143.4 cm; mean final object-target distance 108.4 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.35 over 100 seeded episodes (seeds 0..99), mean episode length 38.2 steps,
 with ``python -m torchrl_rlingua controller PandaSlide --episodes 100 --variant draft``.
 """
 # rlingua-task: PandaSlide

@@ -4,9 +4,12 @@ Calibrated: the ~0.5 variant of PandaSlide (see ``CALIBRATED`` in this package's
 
 Mistake: a calibration off by 4 mm: the closed finger block's half width is taken as 2.2 cm instead of 2.6 cm, so the corner strike hits the puck off the line.
 
-How it fails: @FAILURE@
+How it fails: the corner strike hits the puck a few millimetres off the puck-target line, launching
+it a few degrees off course: it slides past the target and off the table. Of the 54 failed episodes:
+the object ended off the table in 54; mean final gripper-object distance 146.2 cm; mean final
+object-target distance 101.6 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.46 over 100 seeded episodes (seeds 0..99), mean episode length 35.6 steps,
 with ``python -m torchrl_rlingua controller PandaSlide --episodes 100 --variant finger-width``.
 """
 import numpy as np

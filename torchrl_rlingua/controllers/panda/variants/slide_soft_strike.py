@@ -4,9 +4,11 @@ Calibrated: the ~0.2 variant of PandaSlide (see ``CALIBRATED`` in this package's
 
 Mistake: the strike moves 1.4 cm per step ('carefully') instead of at full speed: the puck is pushed rather than launched.
 
-How it fails: @FAILURE@
+How it fails: the puck is pushed along at the hand's speed rather than launched: it stops short of
+the far target, which the arm cannot reach, and the episode times out. Of the 72 failed episodes:
+mean final gripper-object distance 30.6 cm; mean final object-target distance 15.1 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.28 over 100 seeded episodes (seeds 0..99), mean episode length 46.9 steps,
 with ``python -m torchrl_rlingua controller PandaSlide --episodes 100 --variant soft-strike``.
 """
 import numpy as np

@@ -4,9 +4,15 @@ Where it comes from: round 0 of ``torchrl_rlingua/llm/dialogues/PandaStack.json`
 ``python -m torchrl_rlingua synthesize PandaStack --replay torchrl_rlingua/llm/dialogues --out out/stack``
 (``out/stack/round_0.py``; the header comments dropped, the code unchanged).
 
-What is wrong with it: @WRONG@
+What is wrong with it: it neither clears object2 out of the way nor travels at a safe height:
+carrying object1 straight towards target1 sweeps object2 along, fingers land on the other cube, and
+object2 is released only when within 1 cm of target2 in 3-D, which a held cube rarely reaches. Of
+the 51 failed episodes: the object1 never moved in 7; the object1 ended off the table in 10; the
+object2 never moved in 24; the object2 was lifted at some point in 2; the object2 ended off the
+table in 7; mean final object1-target1 distance 22.1 cm; mean final object2-target2 distance 29.8
+cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.49 over 100 seeded episodes (seeds 0..99), mean episode length 66.1 steps,
 with ``python -m torchrl_rlingua controller PandaStack --episodes 100 --variant draft``.
 """
 # rlingua-task: PandaStack

@@ -4,9 +4,14 @@ Calibrated: the ~0.5 variant of PandaStack (see ``CALIBRATED`` in this package's
 
 Mistake: the fingers squeeze towards 3.9 cm, barely under the cube's 4 cm width, so the grip is weak and cubes slip while carried.
 
-How it fails: @FAILURE@
+How it fails: the weak grip lets cubes slip while they are carried or lowered (or the held test
+fails when the squeezed width reads above the range), so picks are repeated until the time-out. Of
+the 46 failed episodes: the object1 was lifted at some point in 46; the object2 never moved in 23;
+the object2 was lifted at some point in 10; the object2 ended off the table in 1; mean final
+gripper-object1 distance 7.7 cm; mean final gripper-object2 distance 21.4 cm; mean final
+object1-target1 distance 12.0 cm; mean final object2-target2 distance 21.0 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.54 over 100 seeded episodes (seeds 0..99), mean episode length 76.0 steps,
 with ``python -m torchrl_rlingua controller PandaStack --episodes 100 --variant loose-grip``.
 """
 import numpy as np

@@ -4,9 +4,14 @@ Calibrated: the ~0.2 variant of PandaStack (see ``CALIBRATED`` in this package's
 
 Mistake: the fingers squeeze towards 3.95 cm, the cube's nominal width less half a millimetre, instead of well under it: the grip has almost no squeeze left.
 
-How it fails: @FAILURE@
+How it fails: with almost no squeeze the grasped cube is held loosely or not recognised as held: it
+slips while lifted or carried, or the controller re-grasps it, and most episodes run out of their
+100 steps with the cubes still on the table. Of the 76 failed episodes: the object1 was lifted at
+some point in 76; the object2 never moved in 48; the object2 was lifted at some point in 13; mean
+final gripper-object1 distance 4.5 cm; mean final gripper-object2 distance 28.7 cm; mean final
+object1-target1 distance 25.8 cm; mean final object2-target2 distance 19.8 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.24 over 100 seeded episodes (seeds 0..99), mean episode length 88.3 steps,
 with ``python -m torchrl_rlingua controller PandaStack --episodes 100 --variant nominal-grip``.
 """
 import numpy as np

@@ -4,9 +4,14 @@ Not calibrated (an extra one-mistake variant; PandaStack's ~0.2 variant is ``nom
 
 Mistake: the 'object1 is placed' threshold is 3 mm: a cube set down 3-10 mm off target counts as not placed, so the controller keeps picking it up again (a threshold that oscillates).
 
-How it fails: @FAILURE@
+How it fails: object1 set down within 2 cm of target1 is still 'not placed' unless within 3 mm, so
+the controller picks it up again and again instead of moving on to object2, and runs out of its 100
+steps. Of the 40 failed episodes: the object1 was lifted at some point in 40; the object2 never
+moved in 22; the object2 was lifted at some point in 8; mean final gripper-object1 distance 2.7 cm;
+mean final gripper-object2 distance 18.6 cm; mean final object1-target1 distance 1.2 cm; mean final
+object2-target2 distance 20.8 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.60 over 100 seeded episodes (seeds 0..99), mean episode length 68.3 steps,
 with ``python -m torchrl_rlingua controller PandaStack --episodes 100 --variant strict-placed``.
 """
 import numpy as np

@@ -21,17 +21,17 @@ from .. import primitives as _primitives
 #: ``{task: (variant, ...)}`` in registration order (the task registry reads the same names).
 VARIANTS = {
     "push_button": ("draft", "offset-2.2cm", "offset-2cm"),
-    "open_drawer": ("draft", "high-grasp-1.4cm", "high-grasp"),
+    "open_drawer": ("draft", "high-grasp-1.25cm", "high-grasp"),
     "put_item_in_container": ("draft", "low-transit-7cm", "low-transit"),
-    "take_usb_out_of_computer": ("draft", "high-grasp-1.03cm", "high-grasp"),
+    "take_usb_out_of_computer": ("draft", "high-grasp-1.04cm", "high-grasp"),
 }
 
 #: ``{task: {0.2: variant, 0.5: variant}}``: the variant calibrated near each success rate alone.
 CALIBRATED = {
     "push_button": {0.2: "offset-2.2cm", 0.5: "offset-2cm"},
-    "open_drawer": {0.2: "high-grasp-1.4cm", 0.5: "high-grasp"},
+    "open_drawer": {0.2: "high-grasp-1.25cm", 0.5: "high-grasp"},
     "put_item_in_container": {0.2: "low-transit-7cm", 0.5: "low-transit"},
-    "take_usb_out_of_computer": {0.2: "high-grasp-1.03cm", 0.5: "high-grasp"},
+    "take_usb_out_of_computer": {0.2: "high-grasp-1.04cm", 0.5: "high-grasp"},
 }
 
 

@@ -4,9 +4,12 @@ Where it comes from: round 0 of ``torchrl_rlingua/llm/dialogues/open_drawer.json
 ``python -m torchrl_rlingua synthesize open_drawer --replay torchrl_rlingua/llm/dialogues --out out/open_drawer``
 (``out/open_drawer/round_0.py``; the header comments dropped, the code unchanged).
 
-What is wrong with it: @WRONG@
+What is wrong with it: it turns the fingers to close along the bar instead of across it and aims at
+the bar's centre: the open fingers come down on the bar and stay blocked on it (or close beside it)
+and nothing is pulled. Of the 100 failed episodes: the handle never moved in 58; mean final gripper-
+handle distance 1.5 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.00 over 100 seeded episodes (seeds 0..99), mean episode length 100.0 steps,
 with ``python -m torchrl_rlingua controller open_drawer --episodes 100 --variant draft``.
 """
 # rlingua-task: open_drawer

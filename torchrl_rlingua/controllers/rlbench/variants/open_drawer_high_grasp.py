@@ -2,17 +2,20 @@
 
 Calibrated: the ~0.5 variant of open_drawer (see ``CALIBRATED`` in this package's ``__init__``).
 
-Mistake: a wrong grasp height: the fingers close 1.3 cm above the bar's centre (the LLM aimed at the top of the handle).
+Mistake: a wrong grasp height: the fingers close 1.22 cm above the bar's centre (the LLM aimed at the top of the handle).
 
-How it fails: @FAILURE@
+How it fails: as high-grasp-1.25cm, in fewer episodes: depending on where the cabinet stands the
+fingers still catch enough of the bar to pull the drawer open. A cliff in the grasp height: 1.2 cm
+gave 0.67, 1.25 cm 0.32, 1.3 cm and 1.5 cm 0.00 (seeds 0..99). Of the 47 failed episodes: the
+gripper ended closed in 3; mean final gripper-handle distance 4.5 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.53 over 100 seeded episodes (seeds 0..99), mean episode length 75.5 steps,
 with ``python -m torchrl_rlingua controller open_drawer --episodes 100 --variant high-grasp``.
 """
 import numpy as np
 
 HOLD_TOL = 0.025
-GRASP_DZ = 0.013  # m, WRONG: grasp height 1.3 cm above the bar (0.3 cm below in the polished one)
+GRASP_DZ = 0.0122  # m, WRONG: grasp height 1.22 cm above the bar (0.3 cm below in the polished one)
 
 
 def controller(gripper_position, gripper_euler, gripper_open, handle_position, handle_euler):

@@ -4,9 +4,11 @@ Where it comes from: round 0 of ``torchrl_rlingua/llm/dialogues/push_button.json
 ``python -m torchrl_rlingua synthesize push_button --replay torchrl_rlingua/llm/dialogues --out out/push_button``
 (``out/push_button/round_0.py``; the header comments dropped, the code unchanged).
 
-What is wrong with it: @WRONG@
+What is wrong with it: it never closes the gripper: with the fingers open one of them lands on the
+deck beside the cap's well, which stops the hand before the press registers. Of the 100 failed
+episodes: the button never moved in 100; mean final gripper-button distance 2.7 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.00 over 100 seeded episodes (seeds 0..99), mean episode length 40.0 steps,
 with ``python -m torchrl_rlingua controller push_button --episodes 100 --variant draft``.
 """
 # rlingua-task: push_button

@@ -4,9 +4,12 @@ Calibrated: the ~0.2 variant of push_button (see ``CALIBRATED`` in this package'
 
 Mistake: a calibration offset: the LLM believes the fingertip pad is 2.2 cm behind the grip site along x and aims 2.2 cm past the cap's centre.
 
-How it fails: @FAILURE@
+How it fails: the closed fingertips come down 2.2 cm off the cap's centre: depending on the
+console's yaw they land partly on the deck around the cap's well, so the press stops short of the 10
+mm travel and the 40-step episode times out. Of the 81 failed episodes: the button never moved in
+74; the gripper ended closed in 81; mean final gripper-button distance 3.2 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.19 over 100 seeded episodes (seeds 0..99), mean episode length 33.8 steps,
 with ``python -m torchrl_rlingua controller push_button --episodes 100 --variant offset-2.2cm``.
 """
 import numpy as np

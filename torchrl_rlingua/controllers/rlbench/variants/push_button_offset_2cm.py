@@ -4,9 +4,12 @@ Calibrated: the ~0.5 variant of push_button (see ``CALIBRATED`` in this package'
 
 Mistake: a calibration offset: the LLM believes the fingertip pad is 2 cm behind the grip site along x and aims 2 cm past the cap's centre.
 
-How it fails: @FAILURE@
+How it fails: as offset-2.2cm: with the console's yaw in some episodes the fingertips still fit into
+the well and press the cap, in others they rest on the deck's edge and the press stops short. Of the
+61 failed episodes: the button never moved in 37; the gripper ended closed in 61; mean final
+gripper-button distance 2.8 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.39 over 100 seeded episodes (seeds 0..99), mean episode length 28.4 steps,
 with ``python -m torchrl_rlingua controller push_button --episodes 100 --variant offset-2cm``.
 """
 import numpy as np

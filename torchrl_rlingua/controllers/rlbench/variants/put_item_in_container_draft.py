@@ -4,9 +4,12 @@ Where it comes from: round 0 of ``torchrl_rlingua/llm/dialogues/put_item_in_cont
 ``python -m torchrl_rlingua synthesize put_item_in_container --replay torchrl_rlingua/llm/dialogues --out out/put_item_in_container``
 (``out/put_item_in_container/round_0.py``; the header comments dropped, the code unchanged).
 
-What is wrong with it: @WRONG@
+What is wrong with it: it carries the cube at 7 cm, just above the walls for the hand but not for
+the hanging cube, and lets go as soon as it is over the box, from transit height: the cube catches
+the rim or bounces out. Of the 83 failed episodes: the gripper ended closed in 7; mean final
+gripper-item distance 2.9 cm; mean final item-container distance 11.9 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.17 over 100 seeded episodes (seeds 0..99), mean episode length 86.8 steps,
 with ``python -m torchrl_rlingua controller put_item_in_container --episodes 100 --variant draft``.
 """
 # rlingua-task: put_item_in_container

@@ -2,11 +2,14 @@
 
 Calibrated: the ~0.5 variant of put_item_in_container (see ``CALIBRATED`` in this package's ``__init__``).
 
-Mistake: an infeasible path: the cube is carried at 8 cm above the table, forgetting that the cube hangs below the grip site, so it can catch the container's 6 cm walls.
+Mistake: an infeasible path: the cube is carried at 7.5 cm above the table, forgetting that the cube hangs below the grip site, so it can catch the container's 6 cm walls.
 
-How it fails: @FAILURE@
+How it fails: as low-transit-7cm, less often: the cube clears the wall in some approaches and hits
+it in others (a cliff: carried at 7 cm it succeeded 0.17, at 8 cm 0.98). Of the 52 failed episodes:
+the gripper ended closed in 4; mean final gripper-item distance 3.2 cm; mean final gripper-container
+distance 13.4 cm; mean final item-container distance 12.3 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.48 over 100 seeded episodes (seeds 0..99), mean episode length 61.7 steps,
 with ``python -m torchrl_rlingua controller put_item_in_container --episodes 100 --variant low-transit``.
 """
 import numpy as np
@@ -14,7 +17,7 @@ import numpy as np
 
 TABLE_Z = 0.8
 OVER_TOL = 0.015
-TRANSIT = 0.08  # m above the table, WRONG: the carried cube hangs below the grip site (0.17 in the polished one)
+TRANSIT = 0.075  # m above the table, WRONG: the carried cube hangs below the grip site (0.17 in the polished one)
 
 
 def controller(gripper_position, gripper_euler, gripper_open, item_position, item_euler,

@@ -4,9 +4,13 @@ Calibrated: the ~0.2 variant of put_item_in_container (see ``CALIBRATED`` in thi
 
 Mistake: an infeasible path: the cube is carried at 7 cm above the table -- the grip site clears the 6 cm walls, the cube hanging below it does not.
 
-How it fails: @FAILURE@
+How it fails: the hanging cube catches the container's wall on the way over: it is knocked out of
+the fingers or stays hooked on the rim, and after a missed grasp the controller restarts from the
+cube's new place, running out of time. Of the 83 failed episodes: the gripper ended closed in 7;
+mean final gripper-item distance 2.5 cm; mean final gripper-container distance 13.0 cm; mean final
+item-container distance 12.0 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.17 over 100 seeded episodes (seeds 0..99), mean episode length 87.0 steps,
 with ``python -m torchrl_rlingua controller put_item_in_container --episodes 100 --variant low-transit-7cm``.
 """
 import numpy as np

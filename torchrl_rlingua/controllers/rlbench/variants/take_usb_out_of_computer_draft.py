@@ -4,9 +4,12 @@ Where it comes from: round 0 of ``torchrl_rlingua/llm/dialogues/take_usb_out_of_
 ``python -m torchrl_rlingua synthesize take_usb_out_of_computer --replay torchrl_rlingua/llm/dialogues --out out/take_usb_out_of_computer``
 (``out/take_usb_out_of_computer/round_0.py``; the header comments dropped, the code unchanged).
 
-What is wrong with it: @WRONG@
+What is wrong with it: it turns the fingers to close along the stick's length instead of across its
+width and grasps at the stick's centre, next to the laptop: the fingers straddle the stick ends, hit
+the laptop and never close on it. Of the 100 failed episodes: the usb never moved in 100; mean final
+gripper-usb distance 3.1 cm; mean final usb-computer distance 3.2 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.00 over 100 seeded episodes (seeds 0..99), mean episode length 60.0 steps,
 with ``python -m torchrl_rlingua controller take_usb_out_of_computer --episodes 100 --variant draft``.
 """
 # rlingua-task: take_usb_out_of_computer

@@ -4,9 +4,13 @@ Calibrated: the ~0.5 variant of take_usb_out_of_computer (see ``CALIBRATED`` in 
 
 Mistake: a wrong grasp height: the grasp point is 1.02 cm above the stick's centre (the LLM added the 9 mm fingertip reach on top of the stick's half height).
 
-How it fails: @FAILURE@
+How it fails: as high-grasp-1.04cm, in fewer episodes. The rate is a noisy cliff in the grasp
+height: 0.95 cm gave 1.00, 1.02 cm 0.41, 1.03 cm 0.73, 1.05 cm 0.00 (seeds 0..99): whether the
+fingertips catch the stick's edge depends on sub-millimetre differences in the arm's settling. Of
+the 59 failed episodes: the usb never moved in 19; mean final gripper-usb distance 9.1 cm; mean
+final gripper-computer distance 12.5 cm; mean final usb-computer distance 4.3 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
+Measured: success 0.41 over 100 seeded episodes (seeds 0..99), mean episode length 52.1 steps,
 with ``python -m torchrl_rlingua controller take_usb_out_of_computer --episodes 100 --variant high-grasp``.
 """
 import numpy as np

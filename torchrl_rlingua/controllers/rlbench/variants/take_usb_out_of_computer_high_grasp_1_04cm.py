@@ -1,18 +1,21 @@
-"""take_usb_out_of_computer controller variant ``"high-grasp-1.03cm"``: the polished controller with ONE declared LLM mistake.
+"""take_usb_out_of_computer controller variant ``"high-grasp-1.04cm"``: the polished controller with ONE declared LLM mistake.
 
 Calibrated: the ~0.2 variant of take_usb_out_of_computer (see ``CALIBRATED`` in this package's ``__init__``).
 
-Mistake: a wrong grasp height: the grasp point is 1.03 cm above the stick's centre (the LLM added the 9 mm fingertip reach on top of the stick's half height).
+Mistake: a wrong grasp height: the grasp point is 1.04 cm above the stick's centre (the LLM added the 9 mm fingertip reach on top of the stick's half height).
 
-How it fails: @FAILURE@
+How it fails: the fingertips close on the stick's upper edge: they slip off it at the first pull
+(the stick never moves), the controller opens, re-grasps in the same place and repeats until the
+60-step time-out. Of the 88 failed episodes: mean final gripper-usb distance 8.8 cm; mean final
+gripper-computer distance 12.4 cm; mean final usb-computer distance 5.0 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
-with ``python -m torchrl_rlingua controller take_usb_out_of_computer --episodes 100 --variant high-grasp-1.03cm``.
+Measured: success 0.12 over 100 seeded episodes (seeds 0..99), mean episode length 58.9 steps,
+with ``python -m torchrl_rlingua controller take_usb_out_of_computer --episodes 100 --variant high-grasp-1.04cm``.
 """
 import numpy as np
 
 PULL_STEP = 0.04
-GRASP_OFFSET = np.array([0.0, 0.0, 0.0103])  # m, WRONG: 1.03 cm above the stick's centre (0.2 cm in the polished one)
+GRASP_OFFSET = np.array([0.0, 0.0, 0.0104])  # m, WRONG: 1.04 cm above the stick's centre (0.2 cm in the polished one)
 
 
 def grasp_and_pull(gripper_position, gripper_euler, gripper_open, part_position, housing_yaw, outward_offset,

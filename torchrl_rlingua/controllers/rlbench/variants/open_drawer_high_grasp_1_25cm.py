@@ -1,18 +1,21 @@
-"""open_drawer controller variant ``"high-grasp-1.4cm"``: the polished controller with ONE declared LLM mistake.
+"""open_drawer controller variant ``"high-grasp-1.25cm"``: the polished controller with ONE declared LLM mistake.
 
 Calibrated: the ~0.2 variant of open_drawer (see ``CALIBRATED`` in this package's ``__init__``).
 
-Mistake: a wrong grasp height: the fingers close 1.4 cm above the bar's centre (the LLM aimed at the top of the handle).
+Mistake: a wrong grasp height: the fingers close 1.25 cm above the bar's centre (the LLM aimed at the top of the handle).
 
-How it fails: @FAILURE@
+How it fails: the fingers close over the top of the bar: in most episodes the bar slips out of them
+when the pull starts, the controller sees a missed grasp, opens and re-grasps in the same wrong
+place until the time-out (at 1.3 cm and 1.5 cm it failed all 100 episodes). Of the 68 failed
+episodes: the handle never moved in 17; mean final gripper-handle distance 4.6 cm.
 
-Measured: success @RATE@ over 100 seeded episodes (seeds 0..99), mean episode length @LEN@ steps,
-with ``python -m torchrl_rlingua controller open_drawer --episodes 100 --variant high-grasp-1.4cm``.
+Measured: success 0.32 over 100 seeded episodes (seeds 0..99), mean episode length 87.8 steps,
+with ``python -m torchrl_rlingua controller open_drawer --episodes 100 --variant high-grasp-1.25cm``.
 """
 import numpy as np
 
 HOLD_TOL = 0.025
-GRASP_DZ = 0.014  # m, WRONG: grasp height 1.4 cm above the bar (0.3 cm below in the polished one)
+GRASP_DZ = 0.0125  # m, WRONG: grasp height 1.25 cm above the bar (0.3 cm below in the polished one)
 
 
 def controller(gripper_position, gripper_euler, gripper_open, handle_position, handle_euler):
