@@ -63,7 +63,7 @@ def task_page(root: Path, task: str, experiments: dict[str, Experiment], records
             link = (f"[{exp.name}](../../benchmarks/results/{task}/{exp.name}.md)"
                     if (results / task / f"{exp.name}.md").exists() else exp.name)
             text.append(f"| {link} | {exp.label} | {exp.finding or '–'} |")
-    return "\n".join(line for line in text if line is not None) + "\n"
+    return "\n".join(text) + "\n"
 
 
 def write_task_pages(root: Path, experiments: dict[str, Experiment], records: dict[str, list[RunRecord]]) -> list[Path]:
