@@ -54,7 +54,7 @@ def main(argv=None) -> dict:
     # R_LLM and R_RL, sharing a goal store for hindsight relabelling on goal tasks.
     buffers = B.make_replay_buffers(cfg, env)
     collector = B.make_collector(cfg, nets.exploration_policy, controller, selector, buffers,
-                                 lambda: B.make_env(cfg, seed=cfg.seed))
+                                 B.make_collector_env_factory(cfg))
 
     # TD3 on R_RL + λ_IM · MSE(π(s), a_controller) on R_LLM.
     loss, target_update = B.make_loss(cfg, nets.actor, nets.critic, env)

@@ -139,3 +139,35 @@ def test_per_episode_mixing_without_an_init_tracker_names_it():
     td["action"] = torch.zeros(4)
     with pytest.raises(KeyError, match="InitTracker"):
         mixer(td)
+
+
+def test_batched_envs_draw_the_mix_per_env_and_route_every_step_once():
+    from torchrl.envs import SerialEnv
+
+    store = GoalStore(10_000, 3)
+    batched = functools.partial(SerialEnv, 2, make_reach)
+    env = make_reach(seed=0)
+    _, _, policy = make_small_policy(env)
+    controller = ControllerModule(PANDA_CONTROLLERS["PandaReach"], env.observation_layout, env.action_layout)
+    llm, rl = make_buffers(goal_store=store)
+    collector = LLMMixedCollector(batched, policy, controller, DecayingBernoulliSelector(0.5, 1.0),
+                                  frames_per_batch=200, total_frames=800, llm_buffer=llm, rl_buffer=rl,
+                                  goal_store=store)
+    collector.set_seed(3)
+    batches = [b.clone() for b in collector]
+    collector.shutdown()
+    assert all(b.shape == (2, 100) for b in batches)
+    data = torch.cat(batches, -1)  # [2 envs, 400 steps]
+    flags = data["from_controller"].squeeze(-1)
+    # One draw per env and step: the two envs disagree about half the time, and each mixes.
+    disagree = (flags[0] != flags[1]).float().mean()
+    assert abs(disagree - 0.5) < 0.1, disagree
+    assert all(abs(f.float().mean() - 0.5) < 0.1 for f in flags)
+    # The envs run different episodes (seeds 3 and 4), and every step lands in one buffer or is in flight.
+    assert not torch.equal(data[0, 0]["desired_goal"], data[1, 0]["desired_goal"])
+    assert len(llm) + len(rl) + collector.router.pending_frames == 800
+    assert len(llm) == int(flags.sum()) - int(sum(p.get("from_controller").sum() for parts in
+                                                 collector.router._pending.values() for p in parts))
+    assert llm[:]["from_controller"].all() and not rl[:]["from_controller"].any()
+    # Episodes are stored whole: each env's steps keep their own trajectory's achieved goals.
+    assert int(store.count) == len(llm) + len(rl)

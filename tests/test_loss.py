@@ -160,6 +160,32 @@ def test_q_filter_imitates_only_where_the_critic_prefers_the_controller(nets):
     torch.testing.assert_close(plain.imitation_loss(td).detach(), err.mean())
 
 
+
+def test_q_filter_gates_the_labels_row_by_row(nets):
+    """With the Q-filter a label counts only where Q₁(s, label) > Q₁(s, π(s)), in the mean's numerator."""
+    env, actor, critic = nets
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_label=0.5, q_filter=True)
+    td = fake_batch()
+    td["controller_action"] = torch.rand(64, 3) * 2 - 1
+    ok = torch.arange(64) % 2 == 0
+    td["controller_ok"] = ok.unsqueeze(-1)
+    with torch.no_grad():
+        pol = actor(td.select("observation", "desired_goal").clone())
+        labelled = td.select("observation", "desired_goal").clone()
+        labelled["action"] = td["controller_action"]
+        with loss.qvalue_network_params[0].to_module(critic):
+            q_label = critic(labelled)["state_action_value"].squeeze(-1)
+            q_pol = critic(pol.clone())["state_action_value"].squeeze(-1)
+    prefer = (q_label > q_pol).float()
+    assert 0 < prefer[ok].sum() < ok.sum()  # the test can tell gated rows from kept ones
+    err = (pol["action"] - td["controller_action"]).pow(2).sum(-1)
+    expected = 0.5 * (err * prefer)[ok].sum() / ok.sum()
+    torch.testing.assert_close(loss.label_loss(td).detach(), expected)
+    _, metadata = loss.actor_loss(td)
+    torch.testing.assert_close(metadata["loss_label"], expected)
+    loss.q_filter = False
+    torch.testing.assert_close(loss.label_loss(td).detach(), 0.5 * err[ok].mean())
+
 def test_fused_actor_loss_matches_torchrl_td3_actor_loss_plus_imitation(nets):
     """The lean actor path (one actor call, first critic only) gives TorchRL's value and gradients."""
     env, actor, critic = nets

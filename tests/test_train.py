@@ -105,6 +105,28 @@ def test_episode_mixing_runs_and_resumes(tmp_path):
     assert 0 < summary["routed_llm"] < 0.3 * routed
 
 
+
+@pytest.mark.parametrize("vector_env", ["serial", "parallel"])
+def test_batched_envs_train_and_resume_with_nothing_lost(tmp_path, vector_env):
+    train = load_script()
+    args = ["--total-steps", "400", "--eval-interval", "200", "--eval-episodes", "1", "--learning-starts", "50",
+            "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--p-llm", "0.5", "--lambda-annl", "1",
+            "--num-envs", "2", "--vector-env", vector_env]
+    assert not train.main(args + ["--stop-after", "200"])["finished"]
+    summary = train.main(args + ["--resume"])
+    routed = summary["routed_llm"] + summary["routed_rl"]
+    assert summary["finished"] and summary["frames"] == 400 and routed + summary["pending"] == 400
+    assert 0.3 * routed < summary["routed_llm"] < 0.7 * routed
+    llm, rl = load_buffer(tmp_path, "llm_buffer"), load_buffer(tmp_path, "rl_buffer")
+    assert (len(llm), len(rl)) == (summary["routed_llm"], summary["routed_rl"])
+
+
+def test_frames_per_batch_must_split_over_the_envs(tmp_path, capsys):
+    from torchrl_rlingua.train.config import ConfigError
+
+    with pytest.raises(ConfigError, match="frames-per-batch 50 is not a multiple of --num-envs 3"):
+        load_script().main(["--num-envs", "3", "--out", str(tmp_path), "--no-progress"])
+
 def test_warmup_steps_are_the_controllers_alone(tmp_path):
     summary = load_script().main(["--total-steps", "300", "--eval-interval", "300", "--eval-episodes", "1",
                                   "--learning-starts", "50", "--batch-size", "16", "--out", str(tmp_path),

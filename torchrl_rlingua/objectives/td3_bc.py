@@ -56,7 +56,8 @@ class TD3BCLoss(TD3Loss):
         critic_uses_controller_data: also train the critics on the controller batch.
         q_filter: imitate only where the first critic rates the controller's action above the
             policy's (Nair et al. 2018's Q-filter; not in the RLingua paper), so the imitation
-            term stops holding the policy back where it has surpassed the controller.
+            term stops holding the policy back where it has surpassed the controller. It gates
+            the labels on the RL batch the same way, row by row: ``Q₁(s, label) > Q₁(s, π(s))``.
         lambda_label: weight of imitating the controller's labels on the RL batch (0: off).
         normalize_q: divide the actor term by the batch's mean ``|Q₁(s, π(s))|`` (detached), as
             Fujimoto & Gu's TD3+BC does with α = 1: the RL term then has unit scale and
@@ -164,20 +165,26 @@ class TD3BCLoss(TD3Loss):
         original = original_goal_mask(rl_batch, self.tensor_keys.relabelled)
         if original is not None:
             mask = mask & original
-        return self.lambda_label * action_mse(actions, label, mask=mask, dim_weights=self.action_weights)
+        weight = self._prefers_demo(rl_batch, label, actions.detach()) if self.q_filter else None
+        return self.lambda_label * action_mse(actions, label, weight, mask=mask, dim_weights=self.action_weights)
 
     @torch.no_grad()
     def _q_filter_weight(self, batch: TensorDictBase) -> torch.Tensor:
         """``[N]`` 1.0 where the first critic rates the controller's action above the policy's, else 0."""
-        action_key = self.tensor_keys.controller_action
         with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
             policy_td = self.actor_network(batch.select(*self.actor_network.in_keys, strict=False).clone())
-        candidates = torch.stack([batch.select(*self.qvalue_network.in_keys, strict=False),
-                                  policy_td.select(*self.qvalue_network.in_keys, strict=False)], 0)
-        candidates.set(self.tensor_keys.action, torch.stack([batch.get(action_key), policy_td.get(action_key)], 0))
+        return self._prefers_demo(batch, batch.get(self.tensor_keys.controller_action),
+                                  policy_td.get(self.tensor_keys.action))
+
+    @torch.no_grad()
+    def _prefers_demo(self, batch: TensorDictBase, demo: torch.Tensor, policy: torch.Tensor) -> torch.Tensor:
+        """``[N]`` 1.0 where ``Q₁(s, demo) > Q₁(s, policy)`` on ``batch``'s states (``demo``, ``policy``: ``[N, A]``)."""
+        states = batch.select(*self.qvalue_network.in_keys, strict=False).exclude(self.tensor_keys.action)
+        candidates = torch.stack([states, states.clone(False)], 0)
+        candidates.set(self.tensor_keys.action, torch.stack([demo, policy], 0))
         q = self._vmap_qvalue_network00(candidates.unsqueeze(0).expand(self.num_qvalue_nets, *candidates.shape),
                                         self._cached_detach_qvalue_network_params)
-        q1 = q.get(self.tensor_keys.state_action_value)[0].squeeze(-1)  # [2, N]: controller, policy
+        q1 = q.get(self.tensor_keys.state_action_value)[0].squeeze(-1)  # [2, N]: demo, policy
         return (q1[0] > q1[1]).float()
 
     def actor_loss(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, dict]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import functools
 import os
 from typing import NamedTuple, Optional
 
@@ -10,6 +11,7 @@ import torch
 from tensordict import TensorDict
 from torchrl.checkpoint import Checkpoint, GlobalRNGState
 from torchrl.data import LazyTensorStorage, ReplayBuffer, TensorDictReplayBuffer
+from torchrl.envs import ParallelEnv, SerialEnv
 from torchrl.objectives import SoftUpdate
 
 from ..averaging import WeightAverage
@@ -46,6 +48,15 @@ def rlingua_settings(cfg: TrainConfig) -> RLinguaSettings:
 def make_env(cfg: TrainConfig, *, seed: Optional[int] = None, **kwargs):
     """The task's TorchRL env (``seed`` None: unseeded, e.g. the eval env, seeded per eval round)."""
     return make_task_env(cfg.task, seed=seed, **kwargs)
+
+
+def make_collector_env_factory(cfg: TrainConfig):
+    """What each collector steps: the task's env, or ``num_envs`` of them batched (``SerialEnv`` or
+    ``ParallelEnv``; the collector's ``set_seed(seed)`` gives them seeds ``seed, seed + 1, ...``)."""
+    if cfg.num_envs == 1:
+        return lambda: make_env(cfg, seed=cfg.seed)
+    batched = SerialEnv if cfg.vector_env == "serial" else ParallelEnv
+    return lambda: batched(cfg.num_envs, functools.partial(make_env, cfg))
 
 
 def make_controller(cfg: TrainConfig, env) -> ControllerModule:

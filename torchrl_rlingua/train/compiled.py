@@ -275,5 +275,10 @@ def _actor_loss(actor, critic, action_at: int, q_filter: bool, normalize_q: bool
         imitation = lambda_im * _mse(actions[n_rl:], ctrl_action, dim_weights, weight, ctrl_original)
     label_term = torch.zeros((), device=loss.device)
     if label is not None:
-        label_term = lambda_label * _mse(actions[:n_rl], label, dim_weights, mask=label_mask)
+        label_weight = None
+        if q_filter:
+            with torch.no_grad():
+                q_label = _call(critic, first, _with_action(rl_critic, action_at, label)).squeeze(-1)
+                label_weight = (q_label > q1.detach()).float()
+        label_term = lambda_label * _mse(actions[:n_rl], label, dim_weights, label_weight, label_mask)
     return loss + imitation + label_term, (imitation + label_term).detach(), label_term.detach(), q1.detach()

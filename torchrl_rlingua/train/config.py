@@ -59,7 +59,7 @@ class TrainConfig:
     critic_uses_controller_data: bool = False
     """Train the critics on R_LLM too (the paper trains them on R_RL only)."""
     q_filter: bool = False
-    """Imitate only where the critic prefers the controller's action (Nair et al. 2018's Q-filter)."""
+    """Imitate the controller (its own steps and the labels) only where the critic prefers its action to the policy's, row by row (Nair et al. 2018's Q-filter)."""
     normalize_q: bool = False
     """Divide the actor's −Q term by mean |Q| (TD3+BC-style scaling; not in the paper)."""
     action_weights: Optional[list[float]] = None
@@ -114,6 +114,10 @@ class TrainConfig:
     """Where envs step: ``direct`` (in this process; p decays after every env step), ``process`` (TorchRL's multi-process collectors) or ``ray`` (TorchRL's Ray collectors; p is pushed to the workers with the weights once per batch)."""
     collectors: int = 1
     """Collector workers for the ``process`` and ``ray`` backends (each runs its own env)."""
+    num_envs: int = 1
+    """Envs stepped together in each collector (a batch of ``num_envs``; the mix is drawn per env, seeds ``seed``, ``seed + 1``, ...). ``frames_per_batch`` must be a multiple of it."""
+    vector_env: Literal["serial", "parallel"] = "serial"
+    """With ``num_envs > 1``: TorchRL's ``SerialEnv`` (one process, one batched policy call per step) or ``ParallelEnv`` (one process per env)."""
     ray_address: Optional[str] = None
     """Ray cluster to join (``ray start --head`` prints it, e.g. ``192.168.1.5:6379``); default: a local Ray instance."""
 
@@ -308,6 +312,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     if cfg.obs_norm and cfg.device != "cpu":
         raise ConfigError("--obs-norm runs on the CPU only: drop it or use --device cpu")
     _check(cfg.collectors >= 1, "collectors", ">= 1", cfg.collectors)
+    _check(cfg.num_envs >= 1, "num_envs", ">= 1", cfg.num_envs)
+    if cfg.frames_per_batch % cfg.num_envs:
+        raise ConfigError(f"--frames-per-batch {cfg.frames_per_batch} is not a multiple of --num-envs {cfg.num_envs}")
     if cfg.backend == "direct" and cfg.collectors > 1:
         raise ConfigError(f"--collectors {cfg.collectors} needs --backend process or ray")
     if cfg.ray_address is not None and cfg.backend != "ray":

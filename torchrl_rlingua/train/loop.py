@@ -62,7 +62,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     nets = B.make_networks(cfg, env)
     buffers = B.make_replay_buffers(cfg, env)
     collector = B.make_collector(cfg, nets.exploration_policy, controller, selector, buffers,
-                                 lambda: B.make_env(cfg, seed=cfg.seed))
+                                 B.make_collector_env_factory(cfg))
     loss, target_update = B.make_loss(cfg, nets.actor, nets.critic, env)
     optim_actor, optim_critic = B.make_optimizers(cfg, loss)
     average = B.make_weight_average(cfg, loss)
