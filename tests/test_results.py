@@ -75,6 +75,18 @@ def test_summary_csv_has_the_columns_and_a_row_per_run(tmp_path):
     assert "b label (1 run, 1 stopped)" in index
 
 
+
+def test_above_controller_from_is_where_the_curve_stays_strictly_above_the_controller(tmp_path):
+    write_experiment(tmp_path, "a", methods=["rlingua", "td3", "controller"], seeds=[0])
+    write_run(tmp_path, "PandaReach", "a", "rlingua-s0", [0.1, 0.5, 0.4, 0.6, 0.7])  # evals at 100..500
+    write_run(tmp_path, "PandaReach", "a", "td3-s0", [0.1, 0.3, 0.2, 0.4, 0.4])
+    write_run(tmp_path, "PandaReach", "a", "controller-s0", [0.4])
+    write_report(tmp_path, figures=False)
+    by = {r["method"]: r for r in summary(tmp_path)}
+    assert by["rlingua"]["above_controller_from"] == "400"  # 0.4 at 300 equals the controller: not above
+    assert by["td3"]["above_controller_from"] == ""  # ends at the controller's level
+    assert by["controller"]["above_controller_from"] == ""
+
 # -- experiment files ---------------------------------------------------------------------------------------
 
 

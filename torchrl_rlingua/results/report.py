@@ -39,7 +39,8 @@ LIVE_ACTOR = " (live actor)"
 AVERAGED_ACTOR = " (averaged actor)"
 STOPPED = " (stopped)"
 COLUMNS = ["experiment", "task", "method", "seed", "budget", "final_success", "last5_mean", "best_success",
-           "steps_to_0.8", "steps_to_0.9", "heldout_success", "controller_success", "steps_per_s", "cpu",
+           "steps_to_0.8", "steps_to_0.9", "heldout_success", "controller_success", "above_controller_from",
+           "steps_per_s", "cpu",
            "last_step", "finished", "actor"]
 #: What the summary.csv columns mean (also in INDEX.md).
 COLUMN_DOCS = {
@@ -50,6 +51,8 @@ COLUMN_DOCS = {
     "controller_success": "the controller alone on the task (this experiment's controller runs, else a compared "
                           "experiment's, else the most recent experiment's on the task; the same seed where there "
                           "is one)",
+    "above_controller_from": "the first eval step from which every later eval is above controller_success "
+                             "(empty: the last eval is not above it, or no controller figure)",
     "steps_per_s": "env steps per second of the run's last invocation (summary.json)",
     "cpu": "the CPU it ran on (run.json; empty: not recorded)",
     "last_step": "env steps of the last eval (below budget: a stopped run)",
@@ -334,7 +337,9 @@ def summary_rows(experiments: dict[str, Experiment], records: dict[str, list[Run
         for r in records.get(name, []):
             m = run_metrics(r)
             if r.method != "controller":
-                m["controller_success"] = controller_success(r, exp, experiments, records)
+                c = m["controller_success"] = controller_success(r, exp, experiments, records)
+                if c is not None:
+                    m["above_controller_from"] = stays_above(*r.curve(), c + 1e-9)  # strictly above
             rows.append({"experiment": name, "task": r.task, "method": r.method, "seed": r.seed,
                          **{k: m.get(k) for k in COLUMNS if k not in ("experiment", "task", "method", "seed")}})
     return sorted(rows, key=lambda row: (row["experiment"], row["task"], row["method"], row["seed"]))
