@@ -74,11 +74,16 @@ class TransitionRouter(nn.Module):
         traj_ids = flat.get(TRAJ_IDS).reshape(-1)
         done = flat.get(("next", "done")).reshape(flat.shape[0], -1).any(-1)
         finished = []
-        for tid in torch.unique(traj_ids).tolist():
-            rows = traj_ids == tid
-            self._pending.setdefault(tid, []).append(flat[rows])
-            if bool(done[rows][-1]):
+        # A trajectory's steps are one contiguous run of the flattened batch (one env row, in time
+        # order), so runs of equal ids are its pieces: slices, not a boolean mask per trajectory.
+        ids, counts = torch.unique_consecutive(traj_ids, return_counts=True)
+        ends = counts.cumsum(0)
+        for tid, start, end in zip(ids.tolist(), (ends - counts).tolist(), ends.tolist()):
+            self._pending.setdefault(tid, []).append(flat[start:end])
+            if bool(done[end - 1]):
                 finished.append(self._close_episode(tid))
+            else:  # held past this batch: own its memory (a collector may reuse its batch's)
+                self._pending[tid][-1] = self._pending[tid][-1].clone()
         if finished:
             self._write(torch.cat(finished, 0))
 

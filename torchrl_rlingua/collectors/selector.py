@@ -54,11 +54,11 @@ class DecayingBernoulliSelector(nn.Module):
     @property
     def p(self) -> float:
         """Current probability of using the controller."""
-        decayed = self.frames - self.warmup_frames
+        # Python floats: this runs every env step, and five scalar tensor ops cost ~10× more.
+        decayed = int(self.frames) - self.warmup_frames
         if decayed < 0:
             return 1.0
-        p = self.scale * self.p0 * torch.pow(self.decay, decayed.to(torch.float64))
-        return float(torch.maximum(p, self.p_min))
+        return max(float(self.scale) * float(self.p0) * float(self.decay) ** decayed, float(self.p_min))
 
     def step(self, n_frames: int = 1) -> None:
         """Advance the schedule by ``n_frames`` env steps."""
