@@ -269,3 +269,39 @@ def test_a_cli_run_writes_a_plain_log_without_colour_codes_or_simulator_noise(tm
     text = out.stdout + out.stderr
     assert "\033[" not in text and "argv[0]" not in text and "Initialized LazyTensorStorage" not in text, text[:2000]
     assert (tmp_path / "run" / "summary.json").exists()
+
+
+def test_against_controller_measures_the_gap_at_the_states_the_actor_visits(tmp_path):
+    """With the actor's weights zeroed (action 0 everywhere) the gap is the controller's own |action|
+    at the states a do-nothing policy visits, recomputed here independently."""
+    from torchrl_rlingua.evaluation import eval_round_seed
+    from torchrl_rlingua.train import load_run
+    from torchrl_rlingua.train.builders import make_controller
+    from torchrl_rlingua.train.deviation import action_dim_names, format_deviations, policy_against_controller
+    from torchrl_rlingua.train.heldout import FIRST_HELDOUT_ROUND
+
+    load_script().main(["--total-steps", "100", "--eval-interval", "100", "--eval-episodes", "1", "--learning-starts",
+                        "50", "--batch-size", "16", "--out", str(tmp_path), "--no-progress"])
+    run = load_run(tmp_path)
+    original = run.load_actor
+
+    def zeroed(env=None):
+        actor, sets = original(env)
+        sets["live"].apply_(torch.zeros_like)
+        return actor, sets
+
+    run.load_actor = zeroed
+    deviation, = policy_against_controller(run, episodes=2, weights=["live"])
+    env = run.make_env()
+    env.set_seed(eval_round_seed(run.config.seed, FIRST_HELDOUT_ROUND))
+    controller = make_controller(run.config, env)
+    expected = []
+    for _ in range(2):
+        traj = env.rollout(10_000, lambda td: td.set("action", torch.zeros(3)), break_when_any_done=True)
+        expected.append(torch.cat([controller(traj[t:t + 1].clone())["action"] for t in range(traj.shape[0])]).abs())
+    expected = torch.cat(expected)
+    assert deviation.success == 0.0 and deviation.mean_length == expected.shape[0] / 2 == 50
+    torch.testing.assert_close(torch.tensor(deviation.gap_all), expected.mean(0))
+    assert deviation.gap_stalled is not None and deviation.sign_flips == [0.0, 0.0, 0.0]  # a zero action flips nothing
+    text = format_deviations([deviation], action_dim_names(env.action_layout))
+    assert text.startswith("live: success 0.00 over 2 held-out episodes") and "gripper_displacement[2]" in text

@@ -114,6 +114,18 @@ def cmd_eval(args) -> int:
         for name, r in result["heldout"].items():
             print(f"{name:8s} {r['success']:.3f} ± {r['stderr']:.3f} over {r['episodes']} held-out episodes "
                   f"(final step {r['success_final']:.3f}, ever {r['success_ever']:.3f})")
+    if args.against_controller:
+        from .train.deviation import action_dim_names, format_deviations, policy_against_controller
+
+        try:
+            deviations = policy_against_controller(run, args.against_controller,
+                                                   [args.weights] if args.weights else None)
+        except ValueError as err:
+            print(f"rlingua eval: error: {err}", file=sys.stderr)
+            return 2
+        print(format_deviations(deviations, action_dim_names(run.make_env().action_layout)))
+        result["against_controller"] = [vars(d) for d in deviations]
+        (run.path / "against_controller.json").write_text(json.dumps(result["against_controller"], indent=2))
     if args.video:
         path = record_video(run, args.video, episodes=args.video_episodes, weights=args.weights)
         print(f"wrote {path}")
@@ -220,7 +232,11 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--video", metavar="FILE", help="write a video of a few episodes (.gif, or .mp4 with imageio)")
     ev.add_argument("--video-episodes", type=int, default=3)
     ev.add_argument("--weights", choices=("live", "target", "average"), help="actor of the video (default: average "
-                                                                             "when the run has one, else live)")
+                                                                             "when the run has one, else live) and of "
+                                                                             "--against-controller (default: every set)")
+    ev.add_argument("--against-controller", type=int, nargs="?", const=20, default=0, metavar="N",
+                    help="also play N held-out episodes (default 20) and print, per action dimension, how far the "
+                         "actor's actions are from the controller's at the states it visits (against_controller.json)")
     ev.add_argument("--threads", type=int, default=1)
     ev.set_defaults(func=cmd_eval)
 
