@@ -125,7 +125,8 @@ def cmd_eval(args) -> int:
             return 2
         print(format_deviations(deviations, action_dim_names(run.make_env().action_layout)))
         result["against_controller"] = [vars(d) for d in deviations]
-        (run.path / "against_controller.json").write_text(json.dumps(result["against_controller"], indent=2))
+        (run.path / "against_controller.json").write_text(json.dumps(
+            {"step": result["step"], "deviations": result["against_controller"]}, indent=2))
     if args.video:
         path = record_video(run, args.video, episodes=args.video_episodes, weights=args.weights)
         print(f"wrote {path}")
