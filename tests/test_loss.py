@@ -186,18 +186,22 @@ def test_q_filter_gates_the_labels_row_by_row(nets):
     loss.q_filter = False
     torch.testing.assert_close(loss.label_loss(td).detach(), 0.5 * err[ok].mean())
 
-def test_fused_actor_loss_matches_torchrl_td3_actor_loss_plus_imitation(nets):
+@pytest.mark.parametrize("options", [dict(), dict(q_filter=True, lambda_label=0.5)], ids=["plain", "q_filter"])
+def test_fused_actor_loss_matches_torchrl_td3_actor_loss_plus_imitation(nets, options):
     """The lean actor path (one actor call, first critic only) gives TorchRL's value and gradients."""
     env, actor, critic = nets
-    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=0.7, deactivate_vmap=True)
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=0.7, deactivate_vmap=True, **options)
     td = fake_batch()
+    td["controller_action"] = torch.rand(64, 3) * 2 - 1
+    td["controller_ok"] = (torch.arange(64) % 2 == 0).unsqueeze(-1)
 
     def grads(total):
         params = list(loss.actor_network_params.values(True, True))
         return torch.autograd.grad(total, params)
 
     fused, metadata = loss.actor_loss(td)
-    reference = TD3BCLoss.__mro__[1].actor_loss(loss, td.exclude("controller"))[0] + loss.imitation_loss(td)
+    rl = td.exclude("controller")
+    reference = TD3BCLoss.__mro__[1].actor_loss(loss, rl)[0] + loss.imitation_loss(td) + loss.label_loss(rl)
     torch.testing.assert_close(fused, reference)
     for g_fused, g_ref in zip(grads(fused), grads(reference)):
         torch.testing.assert_close(g_fused, g_ref)

@@ -195,11 +195,7 @@ class TD3BCLoss(TD3Loss):
         (``TD3Loss`` also runs the second one and discards it).
         """
         rl_batch, ctrl_batch = self._split(tensordict)
-        if self.q_filter:
-            loss, metadata = super().actor_loss(rl_batch)
-            imitation, label = self.imitation_loss(tensordict), self.label_loss(rl_batch)
-        else:
-            loss, metadata, imitation, label = self._fused_actor_loss(rl_batch, ctrl_batch)
+        loss, metadata, imitation, label = self._fused_actor_loss(rl_batch, ctrl_batch)
         loss = self._maybe_normalize_q(loss, metadata)
         metadata["loss_imitation"] = (imitation + label).detach()
         metadata["loss_label"] = label.detach()
@@ -232,8 +228,10 @@ class TD3BCLoss(TD3Loss):
         imitation = torch.zeros((), device=loss.device)
         if use_ctrl:
             mask = both(original_goal_mask(ctrl_batch, self.tensor_keys.relabelled), self._successful(ctrl_batch))
-            imitation = self.lambda_im * action_mse(actions[n_rl:], ctrl_batch.get(self.tensor_keys.controller_action),
-                                                    mask=mask, dim_weights=self.action_weights)
+            demo = ctrl_batch.get(self.tensor_keys.controller_action)
+            weight = self._prefers_demo(ctrl_batch, demo, actions[n_rl:].detach()) if self.q_filter else None
+            imitation = self.lambda_im * action_mse(actions[n_rl:], demo, weight, mask=mask,
+                                                    dim_weights=self.action_weights)
         label = self.label_loss(rl_batch, actions[:n_rl])
         return loss, {"state_action_value_actor": q1.detach().unsqueeze(0)}, imitation, label
 
