@@ -37,6 +37,19 @@ def test_physical_units_are_normalized_and_clipped():
         layout.to_normalized(np.zeros(3))
 
 
+def test_float64_inputs_equal_the_layout_slices_for_any_batch_and_dtype():
+    layout = PANDA_OBSERVATION_LAYOUTS["PandaPush"]
+    td = TensorDict(observation=torch.randn(2, 3, 18), desired_goal=torch.randn(2, 3, 3), batch_size=[2, 3])
+    for dtype in (torch.float32, torch.bfloat16):
+        cast = td.apply(lambda x: x.to(dtype))
+        arrays = layout.extract_float64(cast)
+        for name, value in layout.extract(cast).items():
+            assert arrays[name].dtype == np.float64 and arrays[name].shape == (6, value.shape[-1])
+            np.testing.assert_array_equal(arrays[name], value.double().reshape(6, -1).numpy())
+    with pytest.raises(ValueError, match="only 2 elements"):
+        layout.extract_float64(TensorDict(observation=torch.zeros(4, 2), desired_goal=torch.zeros(4, 3), batch_size=[4]))
+
+
 def test_moves_the_end_effector_by_the_commanded_physical_step():
     env = make_panda_env("PandaReach", seed=0)
     module = ControllerModule(lambda gripper_position: np.array([0.02, 0.0, 0.0]),

@@ -89,6 +89,28 @@ class ObservationLayout:
             out[field.name] = value[..., field.start:field.stop]
         return out
 
+    def extract_float64(self, td: TensorDictBase) -> dict[str, np.ndarray]:
+        """``{name: float64 array [N, size]}`` with ``N = td.batch_size.numel()``: :meth:`extract` as
+        numpy, each entry converted once however many fields read it (a controller's per-step path)."""
+        n = td.batch_size.numel()
+        arrays = {}
+        out = {}
+        for field in self.fields.values():
+            array = arrays.get(field.key)
+            if array is None:
+                value = td.get(field.key).detach()
+                if value.device.type != "cpu" or value.dtype == torch.bfloat16:  # numpy has no bfloat16
+                    value = value.to("cpu", torch.float64)
+                # numpy's reshape and cast cost a third of torch's per-call dispatch at these sizes
+                array = arrays[field.key] = value.numpy().reshape(n, value.shape[-1]).astype(np.float64)
+            if array.shape[-1] < field.stop:
+                raise ValueError(
+                    f"layout field {field.name!r} reads {field.key!r}[..., {field.start}:{field.stop}] "
+                    f"but that entry has only {array.shape[-1]} elements"
+                )
+            out[field.name] = array[:, field.start:field.stop]
+        return out
+
     def extract_numpy(self, obs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """The same for a gymnasium dict observation (un-nested string keys only)."""
         return {
@@ -137,7 +159,9 @@ class ActionLayout:
         if isinstance(physical, torch.Tensor):
             scale = torch.as_tensor(self._scale, dtype=physical.dtype, device=physical.device)
             return (physical / scale).clamp(-self.limit, self.limit)
-        return np.clip(np.asarray(physical) / self._scale, -self.limit, self.limit)
+        normalized = np.asarray(physical) / self._scale
+        np.minimum(normalized, self.limit, out=normalized)
+        return np.maximum(normalized, -self.limit, out=normalized)
 
     def to_physical(self, normalized):
         """Inverse of :meth:`to_normalized` (before clipping)."""

@@ -135,7 +135,8 @@ class ControllerModule(TensorDictModuleBase):
     # -- failure accounting -------------------------------------------------------------------
     def _record(self, n_failed: int, exc: BaseException | None) -> None:
         if n_failed == 0:
-            self.consecutive_failures = 0
+            if self.consecutive_failures:  # nn.Module attribute writes are slow: skip the no-op one per step
+                self.consecutive_failures = 0
             return
         self.failures += n_failed
         self.consecutive_failures += 1
@@ -189,14 +190,14 @@ class ControllerModule(TensorDictModuleBase):
     def _call_named(self, tensordict: TensorDictBase):
         batch = tensordict.batch_size
         n = batch.numel()
-        inputs = {k: v.reshape(n, -1).detach().cpu().double().numpy() for k, v in self.observation_layout.extract(tensordict).items()}
+        inputs = self.observation_layout.extract_float64(tensordict)
         instances = self._instances(n)
         if self.stateful and self.is_init_key in tensordict.keys():
             self.reset(tensordict.get(self.is_init_key).reshape(n).cpu().numpy())
         dim = self.action_layout.dim
         physical = np.zeros((n, dim))
         ok = np.zeros(n, dtype=bool)
-        last_exc = None
+        n_ok, last_exc = 0, None
         # every env gets fresh copies (no .base back to the batch or the caller's tensors); a controller
         # with call_batch (a sandbox worker) answers the whole batch in one round trip
         call_batch = None if self.stateful else getattr(self.controller, "call_batch", None)
@@ -226,14 +227,16 @@ class ControllerModule(TensorDictModuleBase):
                 if not np.isfinite(out).all():
                     raise FloatingPointError(f"controller returned non-finite values {out}")
                 physical[i], ok[i] = out, True
+                n_ok += 1
             except Exception as err:  # noqa: BLE001 - any controller bug falls back to the policy
                 last_exc = err
-        self._record(int(n - ok.sum()), last_exc)
-        action = torch.as_tensor(self.action_layout.to_normalized(physical), dtype=torch.float32)
-        return (
-            action.reshape(*batch, dim).to(tensordict.device),
-            torch.as_tensor(ok).reshape(*batch, 1).to(tensordict.device),
-        )
+        self._record(n - n_ok, last_exc)
+        action = torch.from_numpy(self.action_layout.to_normalized(physical).astype(np.float32)).reshape(*batch, dim)
+        ok = torch.from_numpy(ok).reshape(*batch, 1)
+        device = tensordict.device
+        if device is not None and device.type != "cpu":
+            action, ok = action.to(device), ok.to(device)
+        return action, ok
 
     def get_extra_state(self) -> dict:
         return {"failures": self.failures, "consecutive_failures": self.consecutive_failures}
