@@ -10,8 +10,9 @@ Both train PandaReach with one gradient update per env step, batch 256, [400, 30
 in fresh processes and the medians are reported. ``--floor`` also times a bare hand-written
 PyTorch TD3 update with the same networks and batch (no env, no replay buffer, no TensorDict):
 the compute floor a training loop cannot go below on this CPU. ``--collector`` also times collection alone: a stock
-``torchrl.collectors.Collector`` with the exploration policy vs ``LLMMixedCollector`` (p = 0.25,
-routing into two HER buffers), and raw gymnasium stepping, alternating within one process.
+``torchrl.collectors.Collector`` with the exploration policy (bare, and writing each batch to a replay
+buffer) vs ``LLMMixedCollector`` (p = 0.25, routing into two HER buffers), and raw gymnasium stepping,
+alternating within one process, in wall-clock and in process-CPU time.
 A ``--compile`` variant's rate includes compiling; ``<name>_excluding_compile_steps_per_s`` leaves
 that time out. The load average (``os.getloadavg``) before and after is recorded: on a shared
 machine, compare ratios from one invocation, not rates across invocations.
@@ -126,7 +127,12 @@ def floor(steps: int, extra: list[str]) -> dict:
 
 
 def collection(steps: int, extra: list[str], rounds: int = 3) -> dict:
-    """Collection alone, alternating raw gymnasium / stock Collector / LLMMixedCollector ``rounds`` times."""
+    """Collection alone, alternating raw gymnasium / stock Collector (bare, and writing a replay buffer as
+    any training does) / LLMMixedCollector ``rounds`` times; wall-clock and process-CPU rates.
+
+    The CPU-time figures (``time.process_time``: this process's own compute) are the ones to compare
+    on a shared machine, where other processes change the wall-clock rates from round to round.
+    """
     import functools
 
     import gymnasium as gym
@@ -150,28 +156,40 @@ def collection(steps: int, extra: list[str], rounds: int = 3) -> dict:
     policy = make_exploration_policy(actor, env.action_spec)
     controller = ControllerModule(load_task_controller(task), env.observation_layout, env.action_layout)
 
-    def raw() -> float:
+    def clocks() -> tuple[float, float]:
+        return time.perf_counter(), time.process_time()
+
+    def rates(started: tuple[float, float]) -> tuple[float, float]:
+        wall, cpu = clocks()
+        return steps / (wall - started[0]), steps / (cpu - started[1])
+
+    def raw() -> tuple[float, float]:
         gym_env = gym.make(f"{task}-v3")
         gym_env.reset(seed=0)
-        started = time.perf_counter()
+        started = clocks()
         for _ in range(steps):
             _, _, term, trunc, _ = gym_env.step(gym_env.action_space.sample())
             if term or trunc:
                 gym_env.reset()
-        return steps / (time.perf_counter() - started)
+        return rates(started)
 
-    def timed(collector) -> float:
-        started = time.perf_counter()
-        for _ in collector:
-            pass
-        rate = steps / (time.perf_counter() - started)
+    def timed(collector, buffer=None) -> tuple[float, float]:
+        started = clocks()
+        for batch in collector:
+            if buffer is not None:
+                buffer.extend(batch.reshape(-1))
+        out = rates(started)
         collector.shutdown()
-        return rate
+        return out
 
-    def stock() -> float:
+    def stock() -> tuple[float, float]:
         return timed(Collector(make, policy, frames_per_batch=50, total_frames=steps))
 
-    def mixed() -> float:
+    def stock_with_buffer() -> tuple[float, float]:
+        return timed(Collector(make, policy, frames_per_batch=50, total_frames=steps),
+                     TensorDictReplayBuffer(storage=LazyTensorStorage(steps)))
+
+    def mixed() -> tuple[float, float]:
         store = GoalStore(2 * steps, 3)
         relabel = GoalRelabel(store, env.goal_reward_fn, env.goal_success_fn)
         buffers = [TensorDictReplayBuffer(storage=LazyTensorStorage(steps), transform=relabel) for _ in range(2)]
@@ -179,13 +197,23 @@ def collection(steps: int, extra: list[str], rounds: int = 3) -> dict:
                                        frames_per_batch=50, total_frames=steps, llm_buffer=buffers[0],
                                        rl_buffer=buffers[1], goal_store=store))
 
-    rates = {"raw_gym": [], "stock_collector": [], "mixed_collector": []}
+    runs = {"raw_gym": raw, "stock_collector": stock, "stock_collector_with_buffer": stock_with_buffer,
+            "mixed_collector": mixed}
+    wall = {name: [] for name in runs}
+    cpu = {name: [] for name in runs}
     for _ in range(rounds):
-        for name, fn in (("raw_gym", raw), ("stock_collector", stock), ("mixed_collector", mixed)):
-            rates[name].append(fn())
-    out = {f"{k}_steps_per_s": statistics.median(v) for k, v in rates.items()}
-    out["mixed_overhead_vs_stock"] = out["stock_collector_steps_per_s"] / out["mixed_collector_steps_per_s"] - 1
-    out["runs"] = rates
+        for name, fn in runs.items():
+            w, c = fn()
+            wall[name].append(w)
+            cpu[name].append(c)
+    out = {f"{k}_steps_per_s": statistics.median(v) for k, v in wall.items()}
+    out.update({f"{k}_cpu_steps_per_s": statistics.median(v) for k, v in cpu.items()})
+    for clock, suffix in (("", "_steps_per_s"), ("cpu_", "_cpu_steps_per_s")):
+        for base in ("stock_collector", "stock_collector_with_buffer"):
+            out[f"mixed_{clock}overhead_vs_{base.removeprefix('stock_collector').strip('_') or 'stock'}"] = (
+                out[base + suffix] / out["mixed_collector" + suffix] - 1)
+    out["runs"] = wall
+    out["cpu_runs"] = cpu
     return out
 
 
