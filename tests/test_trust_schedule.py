@@ -1,4 +1,4 @@
-"""The evidence-driven schedule (--schedule trust) and success-filtered imitation (--imitate-successes)."""
+"""The evidence-driven schedules (--schedule trust, --q-filter-below) and success-filtered imitation (--imitate-successes)."""
 import json
 
 import pytest
@@ -109,3 +109,18 @@ def test_rlingua_train_with_the_trust_schedule_and_success_filtering(tmp_path):
     assert [e["step"] for e in progress["evals"]] == [0, 100, 200, 300]
     assert all(0.0 <= e["trust"] <= 1.0 for e in progress["evals"][1:])
     assert "trust" in (tmp_path / "eval.csv").read_text().splitlines()[0]
+
+
+@pytest.mark.parametrize("variant, expect_filter", [(None, False), ("xy-swapped", True)], ids=["polished", "imperfect"])
+def test_q_filter_below_switches_the_filter_on_for_an_imperfect_controller_only(tmp_path, variant, expect_filter):
+    from torchrl_rlingua.train import resolve, train
+    from torchrl_rlingua.train.config import config_parser, overrides_from_namespace
+
+    argv = ["--total-steps", "200", "--eval-interval", "200", "--eval-episodes", "5", "--learning-starts", "50",
+            "--batch-size", "16", "--hidden", "32", "32", "--out", str(tmp_path), "--no-progress",
+            "--q-filter-below", "0.9", *(["--controller-variant", variant] if variant else [])]
+    summary = train(resolve(overrides_from_namespace(config_parser().parse_args(argv))))
+    progress = json.loads((tmp_path / "progress.json").read_text())
+    # The polished Reach controller solves every episode, xy-swapped about one in five (100 seeded episodes).
+    assert (progress["controller_success"] >= 0.9) is (not expect_filter)
+    assert summary["q_filter"] is expect_filter and progress["q_filter"] is expect_filter

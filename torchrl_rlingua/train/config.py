@@ -60,6 +60,8 @@ class TrainConfig:
     """Train the critics on R_LLM too (the paper trains them on R_RL only)."""
     q_filter: bool = False
     """Imitate the controller (its own steps and the labels) only where the critic prefers its action to the policy's, row by row (Nair et al. 2018's Q-filter)."""
+    q_filter_below: float = 0.0
+    """Turn the Q-filter on when the controller's own success, measured at the start of the run, is below this: it lets the policy pass an imperfect controller and slows learning from a polished one (0: never)."""
     normalize_q: bool = False
     """Divide the actor's −Q term by mean |Q| (TD3+BC-style scaling; not in the paper)."""
     action_weights: Optional[list[float]] = None
@@ -293,6 +295,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     _check(0 < cfg.tau <= 1, "tau", "in (0, 1]", cfg.tau)
     _check(0 <= cfg.her_ratio <= 1, "her_ratio", "in [0, 1]", cfg.her_ratio)
     _check(0 < cfg.trust_margin <= 1, "trust_margin", "in (0, 1]", cfg.trust_margin)
+    _check(0 <= cfg.q_filter_below <= 1, "q_filter_below", "in [0, 1]", cfg.q_filter_below)
     _check(cfg.utd > 0, "utd", "> 0", cfg.utd)
     _check(all(h >= 1 for h in cfg.hidden) and len(cfg.hidden) > 0, "hidden", "positive layer sizes", cfg.hidden)
     if cfg.actor_hidden is not None:

@@ -74,9 +74,6 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         saved = json.loads((run.checkpoint / "manifest.json").read_text())["components"]
         checkpoint.load(run.checkpoint, components=list(saved))
         progress = run.read_progress()
-    learner = TD3Learner(loss, optim_actor, optim_critic, target_update, batch_size=cfg.batch_size,
-                         policy_delay=cfg.policy_delay, average=average, updates=progress["updates"],
-                         device=B.resolve_device(cfg), compile=cfg.compile)
     logger = B.make_logger(cfg, run.logs)
 
     frames = start_frames = collector.frames
@@ -87,6 +84,12 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         # The controller alone, once: the line the policy should pass (and the trust schedule's yardstick).
         progress["controller_success"] = evaluator.controller_success(B.make_controller(cfg, evaluator.env),
                                                                       CONTROLLER_EVAL_ROUND)
+    if cfg.uses_controller and not cfg.q_filter and progress["controller_success"] < cfg.q_filter_below:
+        loss.q_filter = True  # before the learner, whose compiled step reads it once
+    progress["q_filter"] = bool(loss.q_filter)
+    learner = TD3Learner(loss, optim_actor, optim_critic, target_update, batch_size=cfg.batch_size,
+                         policy_delay=cfg.policy_delay, average=average, updates=progress["updates"],
+                         device=B.resolve_device(cfg), compile=cfg.compile)
     trust = None
     if cfg.schedule == "trust" and cfg.uses_controller:
         trust = ControllerTrust(selector, loss, margin=cfg.trust_margin)
@@ -153,7 +156,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
                "steps_per_second": (frames - start_frames) / max(loop_seconds, 1e-9), "out": str(run.path),
                "controller_failures": collector.controller_failures, "routed_llm": collector.router.routed_llm,
                "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames,
-               "controller_success": progress.get("controller_success")}
+               "controller_success": progress.get("controller_success"), "q_filter": progress["q_filter"]}
     if learner.compiled is not None:
         summary["compile_seconds"] = learner.compiled.compile_seconds  # within steps_per_second's time
     run.write_summary(summary)
