@@ -89,11 +89,13 @@ def write_experiment(root: Path, name: str, **keys) -> Path:
 
 
 def write_run(root: Path, task: str, experiment: str, run: str, successes, *, step: int = 100, budget=None,
-              finished: bool = True, live=None, config: dict | None = None) -> Path:
+              finished: bool = True, live=None, config: dict | None = None,
+              controller_success: float | None = None) -> Path:
     """A run folder ``benchmarks/results/<task>/<experiment>/<run>`` with evals at step, 2·step, ...
 
     ``finished=False``: no summary.json, the evals in progress.json (a run stopped at its last
     checkpoint). ``live``: the live actor's evals of an --eval-average run (``success_online``).
+    ``controller_success``: the trainer's own measurement of the controller at the start of the run.
     Controller runs (``controller-s<seed>``) get one eval at step 0.
     """
     import json
@@ -118,8 +120,12 @@ def write_run(root: Path, task: str, experiment: str, run: str, successes, *, st
         rows = [",".join(keys)] + [",".join(str(e[k]) for k in keys) for e in evals]
         (folder / "eval.csv").write_text("\n".join(rows) + "\n")
         (folder / "summary.json").write_text(json.dumps({"final_success": successes[-1], "finished": True,
-                                                          "steps_per_second": 12.5}))
-    else:
-        (folder / "progress.json").write_text(json.dumps({"updates": 10, "evals": evals}))
+                                                          "steps_per_second": 12.5,
+                                                          "controller_success": controller_success}))
+    progress = {"updates": 10, "evals": evals}
+    if controller_success is not None:
+        progress["controller_success"] = controller_success
+    if not finished or controller_success is not None:
+        (folder / "progress.json").write_text(json.dumps(progress))
     (folder / "command.txt").write_text(f"rlingua train --task {task} --out benchmarks/results/{task}/{experiment}/{run}\n")
     return folder

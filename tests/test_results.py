@@ -87,6 +87,35 @@ def test_above_controller_from_is_where_the_curve_stays_strictly_above_the_contr
     assert by["td3"]["above_controller_from"] == ""  # ends at the controller's level
     assert by["controller"]["above_controller_from"] == ""
 
+def test_a_runs_controller_figure_is_its_own_controllers(tmp_path):
+    """The trainer's own start-of-run measurement first; a fallback never borrows another controller's runs."""
+    from torchrl_rlingua.results.report import series_of
+
+    write_experiment(tmp_path, "polished", seeds=[0])
+    write_run(tmp_path, "PandaReach", "polished", "controller-s0", [0.96])
+    write_run(tmp_path, "PandaReach", "polished", "rlingua-s0", [0.5, 0.9])
+    write_experiment(tmp_path, "variant", methods=["rlingua"], seeds=[0], controller_variant="xy-swapped",
+                     report={"compare": ["polished"]})
+    write_run(tmp_path, "PandaReach", "variant", "rlingua-s0", [0.1, 0.3])  # recorded no measurement
+    write_experiment(tmp_path, "measured", methods=["rlingua"], seeds=[0, 1], controller_variant="xy-swapped",
+                     report={"compare": ["polished"]})
+    write_run(tmp_path, "PandaReach", "measured", "rlingua-s0", [0.1, 0.3], controller_success=0.2)
+    write_run(tmp_path, "PandaReach", "measured", "rlingua-s1", [0.1, 0.4], controller_success=0.3, finished=False)
+    write_report(tmp_path, figures=False)
+    by = {(r["experiment"], r["method"], r["seed"]): r for r in summary(tmp_path)}
+    assert by[("polished", "rlingua", "0")]["controller_success"] == "0.96"
+    assert by[("variant", "rlingua", "0")]["controller_success"] == ""  # not the polished controller's 0.96
+    assert by[("measured", "rlingua", "0")]["controller_success"] == "0.2"
+    assert by[("measured", "rlingua", "1")]["controller_success"] == "0.3"  # a stopped run's, from progress.json
+    assert by[("measured", "rlingua", "1")]["above_controller_from"] == "200"
+    experiments = load_experiments(tmp_path / "benchmarks" / "experiments")
+    records = {name: experiment_runs(e, tmp_path / "benchmarks" / "results") for name, e in experiments.items()}
+    parts = [(experiments["measured"], None), (experiments["polished"], None)]
+    lines = [s for s in series_of(parts, records, "PandaReach") if s.controller]
+    assert len(lines) == 1 and lines[0].experiment == "measured"
+    assert sorted(v[1][0] for v in lines[0].curves.values()) == [0.2, 0.3]
+
+
 # -- experiment files ---------------------------------------------------------------------------------------
 
 

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
-from .experiments import Compare, Experiment, ExperimentError, load_experiments, parse_window
+from .experiments import METHOD_NAMES, Compare, Experiment, ExperimentError, load_experiments, parse_window
 from .runs import (HELD_EVALS, LIVE, RunRecord, experiment_runs, experiments_dir, repo_root, results_dir,
                    run_metrics, stays_above, steps_to)
 
@@ -48,9 +48,9 @@ COLUMN_DOCS = {
     "last5_mean": f"mean of the last {HELD_EVALS} evals", "best_success": "the best eval",
     "steps_to_0.8": "env steps of the first eval >= 0.8 (empty: never)", "steps_to_0.9": "the same for 0.9",
     "heldout_success": "held-out success of the final weights (heldout.json; empty: not measured)",
-    "controller_success": "the controller alone on the task (this experiment's controller runs, else a compared "
-                          "experiment's, else the most recent experiment's on the task; the same seed where there "
-                          "is one)",
+    "controller_success": "the run's controller alone: measured by the trainer at the start of the run, else "
+                          "the controller runs of this experiment, a compared one or the most recent one on the task "
+                          "with the same controller (the same seed where there is one)",
     "above_controller_from": "the first eval step from which every later eval is above controller_success "
                              "(empty: the last eval is not above it, or no controller figure)",
     "steps_per_s": "env steps per second of the run's last invocation (summary.json)",
@@ -105,13 +105,24 @@ def series_of(parts: list[tuple[Experiment, Optional[tuple]]], records: dict[str
                 steps, values = r.curve(column)
                 out[key].curves[r.seed] = (steps, values)
                 out[key].budgets[r.seed] = steps[-1]  # the steps it ran: a stopped run's last checkpoint
+    lead = parts[0][0] if parts else None
+    by_name = {e.name: e for e, _ in parts}
     series, seen_controller = [], False
     for s in out.values():
         if s.controller:
-            if seen_controller:
+            if seen_controller or (lead is not None and not same_controller(by_name[s.experiment], lead)):
                 continue
             seen_controller = True
         series.append(s)
+    own = {}
+    if lead is not None:
+        own = {r.seed: r.own_controller_success for r in records.get(lead.name, [])
+               if r.task == task and r.own_controller_success is not None}
+    if not seen_controller and own:  # no controller runs: the trainer's own measurements at the start of the runs
+        line = Series(METHOD_NAMES["controller"] + " (measured at the start of each run)", lead.name, "controller")
+        line.curves = {seed: ([0], [value]) for seed, value in own.items()}
+        line.budgets = {seed: 0 for seed in own}
+        series.append(line)
     labels = [s.label for s in series]
     for s in series:  # the same text from two experiments: say which is which
         if labels.count(s.label) > 1:
@@ -304,15 +315,25 @@ def markdown(title: str, exps: list[Experiment], task: str, series: list[Series]
 # -- summary.csv and INDEX.md ---------------------------------------------------------------------------
 
 
+def same_controller(a: Experiment, b: Experiment) -> bool:
+    """Whether two experiments train with the same controller (the same shipped variant and file)."""
+    return (a.controller_variant, a.overrides.get("controller")) == (b.controller_variant, b.overrides.get("controller"))
+
+
 def controller_success(record: RunRecord, exp: Experiment, experiments: dict[str, Experiment],
                        records: dict[str, list[RunRecord]]) -> Optional[float]:
-    """The controller alone on the run's task: from this experiment, else a compared one, else the most
-    recent experiment on the task (``date``, then name) that has controller runs; the same seed where it
-    has one, else the mean over its seeds."""
+    """The run's controller alone: the trainer's own measurement at the start of the run, else the
+    controller runs of this experiment, a compared one or the most recent experiment on the task
+    (``date``, then name) with the same controller; the same seed where it has one, else the mean
+    over its seeds."""
+    if record.own_controller_success is not None:
+        return record.own_controller_success
     order = [exp.name, *(c.experiment for c in exp.compare)]
     others = sorted(n for n, e in experiments.items() if record.task in e.tasks and n not in order)
     order += sorted(others, key=lambda n: experiments[n].date, reverse=True)  # the most recent first
     for name in order:
+        if name not in experiments or not same_controller(experiments[name], exp):
+            continue
         runs = [r for r in records.get(name, []) if r.method == "controller" and r.task == record.task]
         if runs:
             same = [r for r in runs if r.seed == record.seed]

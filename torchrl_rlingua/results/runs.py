@@ -54,6 +54,9 @@ class RunRecord:
     config: object = None  # TrainConfig of a trained run
     meta: dict = field(default_factory=dict)
     heldout: Optional[dict] = None
+    #: The run's controller alone, measured by the trainer at the start of the run on eval episodes of
+    #: its own (summary.json or progress.json; None for td3 runs and runs from before it was recorded).
+    own_controller_success: Optional[float] = None
 
     @property
     def averaged(self) -> bool:
@@ -87,8 +90,11 @@ def read_run(path: Path, experiment: str, task: str) -> Optional[RunRecord]:
     run = load_run(path)
     if not run.evals:
         return None
+    own = (run.summary or {}).get("controller_success")
+    if own is None and (path / "progress.json").exists():
+        own = json.loads((path / "progress.json").read_text()).get("controller_success")
     return RunRecord(experiment, task, method, seed, path, run.evals, run.finished, run.summary, run.config,
-                     run.meta, heldout)
+                     run.meta, heldout, None if own is None else float(own))
 
 
 def experiment_runs(exp: Experiment, results: str | Path, tasks=None) -> list[RunRecord]:
