@@ -91,7 +91,7 @@ def family_page(root: Path, family: str, section: dict, experiments: dict[str, E
                 records: dict[str, list[RunRecord]], figures: bool = True) -> str:
     """The family recipe's experiment on every task of the family: one row per task and method, one
     panel per task (the paper's RLBench figure)."""
-    from .report import series_of, draw
+    from .report import STOPPED, draw, series_of
 
     names = [Path(f).name for f in section["results"] if Path(f).name in experiments]
     exp = experiments[names[0]]
@@ -134,15 +134,22 @@ def family_page(root: Path, family: str, section: dict, experiments: dict[str, E
         cols = min(4, len(panels))
         rows = math.ceil(len(panels) / cols)
         fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.9 * rows), squeeze=False)
-        for ax, (task, series) in zip(axes.flat, panels):
+        legend = {}  # every panel's curves, once each (a task without TD3 or a controller run lacks some)
+        for i, (ax, (task, series)) in enumerate(zip(axes.flat, panels)):
             draw(ax, task, series, legend=False)
-            ax.set_xlabel(""), ax.set_ylabel("")
+            below_is_empty = i + cols >= len(panels)
+            ax.set_xlabel("env steps" if below_is_empty else ""), ax.set_ylabel("")
+            for handle, label in zip(*ax.get_legend_handles_labels()):
+                # one entry per kind of curve: without a panel's own seed count, value or "(stopped)"
+                kind = label.rsplit(" (", 1)[0].replace(STOPPED, "")
+                legend.setdefault("controller alone" if kind.startswith("controller alone") else kind, handle)
         for ax in list(axes.flat)[len(panels):]:
             ax.axis("off")
-        handles, labels = axes.flat[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, frameon=False)
-        fig.supxlabel("env steps"), fig.supylabel("eval success rate")
-        fig.tight_layout(rect=(0, 0.06, 1, 1))
+        fig.supylabel("eval success rate")
+        fig.legend(list(legend.values()), list(legend), loc="lower center", ncol=1, fontsize=8, frameon=False)
+        height = fig.get_figheight()
+        fig.set_figheight(height + 0.2 * len(legend))  # room for the legend under the bottom row's labels
+        fig.tight_layout(rect=(0, (0.2 * len(legend) + 0.1) / fig.get_figheight(), 1, 1))
         out = results_dir(root) / f"{family}-{exp.name}.png"
         fig.savefig(out, dpi=100)
         plt.close(fig)

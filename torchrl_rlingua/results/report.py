@@ -8,10 +8,10 @@ Writes, under ``benchmarks/results/``:
 
 * ``summary.csv``: one row per run of every experiment (see :data:`COLUMNS`);
 * ``INDEX.md``: the experiments (label, tasks, seeds, budget, what each showed, links);
-* ``<task>/<experiment>.png``: the paper's style: success vs env steps, the mean over seeds after a
-  debiased exponential moving average (smoothing 0.95), a min–max band across seeds, the unsmoothed
-  mean dotted (EMA lags on short curves), the controller alone as a dashed line; the experiment's
-  ``report.compare`` runs join it;
+* ``<task>/<experiment>.png``: the paper's elements: success vs env steps, the mean over seeds, a
+  min–max band across seeds, the mean of the debiased exponential moving averages (smoothing 0.95)
+  thin and dashed (it lags on curves of tens of evals, so the raw mean leads), the controller alone
+  as a black dashed line; the experiment's ``report.compare`` runs join it;
 * ``<task>/<experiment>.md``: per curve the env steps to each threshold (median [min, max] over seeds;
   ">B" where no seed got there within its budget B), the first step from which the curve stays above
   the first threshold, the final, last-five-mean and best evals (medians), the steps ratio against
@@ -134,8 +134,10 @@ def series_of(parts: list[tuple[Experiment, Optional[tuple]]], records: dict[str
 
 
 def draw(ax, title: str, series: list[Series], legend: bool = True) -> None:
-    """The paper's style on one axis: per series the mean over seeds of the EMA-0.95 curves, their
-    min–max band, the raw mean dotted; the controller alone as a dashed line."""
+    """The paper's elements on one axis: per series the mean over seeds (solid), the min–max band
+    across seeds, and the mean of the seeds' debiased EMA-0.95 curves (thin, dashed); the controller
+    alone as a black dashed line. The raw mean leads: with evals every few thousand steps a curve has
+    tens of points, over which an EMA of 0.95 lags by ~20 of them."""
     import matplotlib.ticker
 
     for s in series:
@@ -145,15 +147,15 @@ def draw(ax, title: str, series: list[Series], legend: bool = True) -> None:
             continue
         length = min(len(steps) for steps, _ in s.curves.values())
         steps = list(s.curves.values())[0][0][:length]
-        smoothed = [ema(v[:length]) for _, v in s.curves.values()]
-        mean = [statistics.mean(col) for col in zip(*smoothed)]
-        low = [min(col) for col in zip(*smoothed)]
-        high = [max(col) for col in zip(*smoothed)]
+        curves = [v[:length] for _, v in s.curves.values()]
+        mean = [statistics.mean(col) for col in zip(*curves)]
         n = len(s.curves)
         line, = ax.plot(steps, mean, label=f"{s.label} ({n} seed{'s' if n > 1 else ''})")
-        ax.fill_between(steps, low, high, alpha=0.2, color=line.get_color())
-        raw = [statistics.mean(col) for col in zip(*(v[:length] for _, v in s.curves.values()))]
-        ax.plot(steps, raw, color=line.get_color(), linewidth=0.8, alpha=0.5, linestyle=":")
+        if n > 1:
+            ax.fill_between(steps, [min(col) for col in zip(*curves)], [max(col) for col in zip(*curves)],
+                            alpha=0.2, color=line.get_color())
+        smoothed = [statistics.mean(col) for col in zip(*(ema(v) for v in curves))]
+        ax.plot(steps, smoothed, color=line.get_color(), linewidth=0.8, alpha=0.6, linestyle="--")
     ax.set(title=title, xlabel="env steps", ylabel="eval success rate", ylim=(-0.02, 1.02))
     ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(
         lambda x, _: f"{x / 1000:g}k" if abs(x) >= 1000 else f"{x:g}"))
