@@ -177,13 +177,17 @@ def test_sweep_stops_resumes_and_records_each_invocation(tmp_path):
                             overrides={"learning_starts": 50, "batch_size": 16, "hidden": [32, 32]})
     sweep = load_repo_script("benchmarks/sweep.py")
     results = tmp_path / "results"
-    assert sweep.main([str(path), "--results", str(results), "--stop-after", "100", "--jobs", "1"]) == 0
+    assert sweep.main([str(path), "--results", str(results), "--stop-after", "100", "--jobs", "1", "--heldout", "2"]) == 0
     run = results / "PandaReach" / "tiny" / "rlingua-s0"
+    assert json.loads((run / "heldout.json").read_text())["step"] == 100  # a stopped run's last checkpoint
     assert not (run / "summary.json").exists() and (run / "checkpoint" / "manifest.json").exists()
     assert json.loads((results / "PandaReach" / "tiny" / "controller-s0" / "summary.json").read_text())[
         "final_success"] == 1.0
-    assert sweep.main([str(path), "--results", str(results), "--jobs", "1"]) == 0  # resumes and finishes
+    assert sweep.main([str(path), "--results", str(results), "--jobs", "1", "--heldout", "2"]) == 0  # resumes, finishes
     assert json.loads((run / "summary.json").read_text())["frames"] == 200
+    held = json.loads((run / "heldout.json").read_text())
+    assert held["step"] == 200 and held["heldout"]["live"]["episodes"] == 2
+    assert [e["step"] for e in held["earlier"]] == [100]  # the first measurement is kept
     first, second = [shlex.split(line) for line in (run / "command.txt").read_text().splitlines()]
     assert first[:2] == ["rlingua", "train"] and "--resume" not in first and second[-1] == "--resume"
     assert first[first.index("--stop-after") + 1] == "100" and "--preset" in first

@@ -110,7 +110,14 @@ def cmd_eval(args) -> int:
     result = {"run": str(run.path), "step": int(run.evals[-1]["step"]) if run.evals else None}
     if args.episodes > 0:
         result["heldout"] = heldout_success(run, args.episodes)
-        (run.path / "heldout.json").write_text(json.dumps(result, indent=2))
+        path = run.path / "heldout.json"
+        earlier = []
+        if path.exists():  # a run measured again at a later step keeps its earlier figures
+            old = json.loads(path.read_text())
+            earlier = old.get("earlier", [])
+            if "heldout" in old and old.get("step") != result["step"]:
+                earlier.append({"step": old.get("step"), "heldout": old["heldout"]})
+        path.write_text(json.dumps({**result, **({"earlier": earlier} if earlier else {})}, indent=2))
         for name, r in result["heldout"].items():
             print(f"{name:8s} {r['success']:.3f} ± {r['stderr']:.3f} over {r['episodes']} held-out episodes "
                   f"(final step {r['success_final']:.3f}, ever {r['success_ever']:.3f})")

@@ -5,7 +5,8 @@
 --no-progress --threads 1`` in the repository, so the trainer records its own command relative to it
 (``command.txt``, one line per invocation). A run with ``summary.json`` is finished and skipped; one with a
 checkpoint is resumed with ``--resume``; ``stop_after`` stops each after that many steps of this
-invocation (resumable). The controller alone is evaluated in this process on the run's first eval
+invocation (resumable); with ``heldout`` each training run's last checkpoint is then evaluated on held-out
+episodes (``rlingua eval RUN --episodes N``, skipped when heldout.json holds that step). The controller alone is evaluated in this process on the run's first eval
 round (``eval_round_seed(seed, 0)``), writing ``eval.csv`` (one row at step 0), ``summary.json`` and
 ``command.txt``.
 """
@@ -74,6 +75,27 @@ def run_training(exp: Experiment, task: str, method: str, seed: int, out: Path, 
     return f"{out}: success {summary['final_success']:.2f} in {summary['wall_seconds']:.0f} s"
 
 
+def run_heldout(out: Path, root: Path, episodes: int) -> Optional[str]:
+    """``rlingua eval RUN --episodes N`` on a run's last checkpoint, unless heldout.json already holds
+    that step; a message for the sweep's log (None: nothing to do)."""
+    from ..train.run_dir import load_run
+
+    if not (out / "checkpoint" / "manifest.json").exists():
+        return None
+    run = load_run(out)
+    step = int(float(run.evals[-1]["step"])) if run.evals else None
+    if (out / "heldout.json").exists() and json.loads((out / "heldout.json").read_text()).get("step") == step:
+        return None
+    cmd = [sys.executable, "-m", "torchrl_rlingua", "eval", _shown(out, root), "--episodes", str(episodes),
+           "--threads", "1"]
+    with open(out / "log.txt", "a") as log:
+        proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=log, text=True, cwd=root,
+                              env=this_checkout_first(root))
+    if proc.returncode != 0:
+        return f"{out}: held-out eval FAILED (exit {proc.returncode}, see {out / 'log.txt'})"
+    return f"{out}: held-out at {step}: " + "; ".join(line.split(" over ")[0] for line in proc.stdout.splitlines())
+
+
 def sweep_command(exp: Experiment, root: Path, **only) -> str:
     """The ``benchmarks/sweep.py`` line that (re)runs part of ``exp``, e.g. ``tasks=[T], seeds=[S]``."""
     name = exp.name if exp.path.resolve().parent == experiments_dir(root).resolve() else _shown(exp.path, root)
@@ -122,8 +144,9 @@ def plan(exp: Experiment, tasks=None, seeds=None, methods=None) -> list[tuple[st
 
 
 def run_sweep(exp: Experiment, root: Path, results: Path, *, tasks=None, seeds=None, methods=None, jobs: int = 2,
-              stop_after: Optional[int] = None, log=print) -> list[str]:
-    """Run (or resume) the chosen runs of ``exp``, at most ``jobs`` at once; their messages in order."""
+              stop_after: Optional[int] = None, heldout: int = 0, log=print) -> list[str]:
+    """Run (or resume) the chosen runs of ``exp``, at most ``jobs`` at once; their messages in order.
+    ``heldout`` > 0: then that many held-out episodes of each training run's last checkpoint."""
     runs = plan(exp, tasks, seeds, methods)
 
     def job(run):
@@ -131,7 +154,9 @@ def run_sweep(exp: Experiment, root: Path, results: Path, *, tasks=None, seeds=N
         out = exp.run_dir(results, task, method, seed)
         if method == "controller":
             return run_controller_alone(exp, task, seed, out, root)
-        return run_training(exp, task, method, seed, out, root, stop_after)
+        message = run_training(exp, task, method, seed, out, root, stop_after)
+        measured = run_heldout(out, root, heldout) if heldout > 0 and "FAILED" not in message else None
+        return message if measured is None else f"{message}\n{measured}"
 
     messages = []
     with ThreadPoolExecutor(max_workers=max(jobs, 1)) as pool:
