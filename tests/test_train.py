@@ -69,6 +69,8 @@ def test_short_training_run_solves_reach(tmp_path):
     rows = (tmp_path / "eval.csv").read_text().splitlines()
     assert rows[0] == "step,success,return,wall_time,p,success_final,success_ever" and len(rows) == 5
     assert [int(r.split(",")[0]) for r in rows[1:]] == [0, 500, 1000, 1500]  # the curve starts at step 0
+    # five evaluation rounds (the controller's and four of the policy's) are timed apart from training
+    assert summary["eval_seconds"] > 0 and summary["training_steps_per_second"] > summary["steps_per_second"]
 
 
 def test_plain_td3_checkpoints_without_controller_data(tmp_path):

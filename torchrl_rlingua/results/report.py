@@ -40,7 +40,7 @@ AVERAGED_ACTOR = " (averaged actor)"
 STOPPED = " (stopped)"
 COLUMNS = ["experiment", "task", "method", "seed", "budget", "final_success", "last5_mean", "best_success",
            "steps_to_0.8", "steps_to_0.9", "heldout_success", "controller_success", "above_controller_from",
-           "steps_per_s", "cpu",
+           "steps_per_s", "training_steps_per_s", "cpu",
            "last_step", "finished", "actor"]
 #: What the summary.csv columns mean (also in INDEX.md).
 COLUMN_DOCS = {
@@ -54,6 +54,7 @@ COLUMN_DOCS = {
     "above_controller_from": "the first eval step from which every later eval is above controller_success "
                              "(empty: the last eval is not above it, or no controller figure)",
     "steps_per_s": "env steps per second of the run's last invocation (summary.json)",
+    "training_steps_per_s": "the same without the time spent evaluating (empty: not recorded)",
     "cpu": "the CPU it ran on (run.json; empty: not recorded)",
     "last_step": "env steps of the last eval (below budget: a stopped run)",
     "finished": "whether the run reached its budget", "actor": "the actor the success columns describe: average "

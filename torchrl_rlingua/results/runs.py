@@ -166,6 +166,7 @@ def run_metrics(record: RunRecord) -> dict:
     out.update(budget=record.config.total_steps if record.config is not None else None,
                heldout_success=heldout_success(record),
                steps_per_s=(record.summary or {}).get("steps_per_second") if record.method != "controller" else None,
+               training_steps_per_s=(record.summary or {}).get("training_steps_per_second"),
                cpu=record.meta.get("cpu"), finished=record.finished,
                actor="" if record.method == "controller" else ("average" if record.averaged else "live"))
     if record.method == "controller":

@@ -28,12 +28,26 @@ class TrainingEvaluator:
         self.env, self.actor, self.average, self.logger = env, actor, average, logger
         self.episodes, self.seed = episodes, seed
         self.started = time.time() if started is None else started
+        #: Wall-clock seconds this process spent evaluating (the policy's rounds and the controller's).
+        self.seconds = 0.0
 
     def controller_success(self, controller, round_index: int) -> float:
         """The controller alone, on a round of its own (a TensorDict module writing ``"action"``)."""
-        return evaluate_policy(self.env, controller, self.episodes, seed=eval_round_seed(self.seed, round_index)).success_rate
+        began = time.time()
+        try:
+            return evaluate_policy(self.env, controller, self.episodes,
+                                   seed=eval_round_seed(self.seed, round_index)).success_rate
+        finally:
+            self.seconds += time.time() - began
 
     def __call__(self, step: int, round_index: int, p: float) -> dict:
+        began = time.time()
+        try:
+            return self._evaluate(step, round_index, p)
+        finally:
+            self.seconds += time.time() - began
+
+    def _evaluate(self, step: int, round_index: int, p: float) -> dict:
         round_seed = eval_round_seed(self.seed, round_index)
         live = evaluate_policy(self.env, self.actor, self.episodes, seed=round_seed)
         result = live

@@ -140,7 +140,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
             next_checkpoint += cfg.checkpoint_interval
         if stop_at is not None and frames >= stop_at:
             break
-    loop_seconds = time.time() - loop_started
+    loop_seconds, eval_seconds = time.time() - loop_started, evaluator.seconds
     finished = frames >= cfg.total_steps
     if finished and progress["evals"][-1]["step"] != frames:
         evaluate(frames)
@@ -153,7 +153,10 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     run.write_eval_csv(progress["evals"])
     plot_learning_curve(run.path / "eval.csv", run.path / "learning_curve.png", title=f"{cfg.task} ({cfg.method})")
     summary = {"final_success": progress["evals"][-1]["success"], "frames": frames, "finished": True,
-               "steps_per_second": (frames - start_frames) / max(loop_seconds, 1e-9), "out": str(run.path),
+               "steps_per_second": (frames - start_frames) / max(loop_seconds, 1e-9),
+               # the same without the evaluation rounds (whose cost depends on eval_interval and eval_episodes)
+               "training_steps_per_second": (frames - start_frames) / max(loop_seconds - eval_seconds, 1e-9),
+               "eval_seconds": eval_seconds, "out": str(run.path),
                "controller_failures": collector.controller_failures, "routed_llm": collector.router.routed_llm,
                "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames,
                "controller_success": progress.get("controller_success"), "q_filter": progress["q_filter"]}
