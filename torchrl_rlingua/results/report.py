@@ -39,7 +39,8 @@ LIVE_ACTOR = " (live actor)"
 AVERAGED_ACTOR = " (averaged actor)"
 STOPPED = " (stopped)"
 COLUMNS = ["experiment", "task", "method", "seed", "budget", "final_success", "last5_mean", "best_success",
-           "steps_to_0.8", "steps_to_0.9", "heldout_success", "controller_success", "above_controller_from",
+           "steps_to_0.8", "steps_to_0.9", "heldout_success", "heldout_live_success", "live_last5_mean",
+           "controller_success", "above_controller_from",
            "steps_per_s", "training_steps_per_s", "cpu",
            "last_step", "finished", "actor"]
 #: What the summary.csv columns mean (also in INDEX.md).
@@ -48,6 +49,9 @@ COLUMN_DOCS = {
     "last5_mean": f"mean of the last {HELD_EVALS} evals", "best_success": "the best eval",
     "steps_to_0.8": "env steps of the first eval >= 0.8 (empty: never)", "steps_to_0.9": "the same for 0.9",
     "heldout_success": "held-out success of the final weights (heldout.json; empty: not measured)",
+    "heldout_live_success": "the same for the live actor (differs from heldout_success on --eval-average runs, "
+                            "whose columns describe the averaged actor)",
+    "live_last5_mean": "on --eval-average runs, the live actor's mean of the last evals (the same episodes)",
     "controller_success": "the run's controller alone: measured by the trainer at the start of the run, else "
                           "the controller runs of this experiment, a compared one or the most recent one on the task "
                           "with the same controller (the same seed where there is one)",

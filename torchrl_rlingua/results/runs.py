@@ -149,13 +149,13 @@ def curve_metrics(steps: list[int], values: list[float]) -> dict:
     return out
 
 
-def heldout_success(record: RunRecord) -> Optional[float]:
-    """Held-out success of the actor whose evals the curve reports: the averaged actor of an
-    --eval-average run, else the live one (None: not measured)."""
+def heldout_success(record: RunRecord, weights: Optional[str] = None) -> Optional[float]:
+    """Held-out success of ``weights`` (default: the actor whose evals the curve reports, the averaged
+    actor of an --eval-average run, else the live one); None: not measured."""
     if not record.heldout:
         return None
     sets = record.heldout.get("heldout", {})
-    weights = "average" if record.averaged else "live"
+    weights = weights or ("average" if record.averaged else "live")
     return sets[weights]["success"] if weights in sets else None
 
 
@@ -164,7 +164,8 @@ def run_metrics(record: RunRecord) -> dict:
     steps, values = record.curve()
     out = curve_metrics(steps, values)
     out.update(budget=record.config.total_steps if record.config is not None else None,
-               heldout_success=heldout_success(record),
+               heldout_success=heldout_success(record), heldout_live_success=heldout_success(record, "live"),
+               live_last5_mean=statistics.mean(record.curve(LIVE)[1][-HELD_EVALS:]) if record.averaged else None,
                steps_per_s=(record.summary or {}).get("steps_per_second") if record.method != "controller" else None,
                training_steps_per_s=(record.summary or {}).get("training_steps_per_second"),
                cpu=record.meta.get("cpu"), finished=record.finished,
