@@ -34,6 +34,12 @@ class Field:
         return self.stop - self.start
 
 
+def _check_width(field: Field, width: int) -> None:
+    if width < field.stop:
+        raise ValueError(f"layout field {field.name!r} reads {field.key!r}[..., {field.start}:{field.stop}] "
+                         f"but that entry has only {width} elements")
+
+
 class ObservationLayout:
     """Maps input names to slices of TensorDict entries.
 
@@ -81,11 +87,7 @@ class ObservationLayout:
         out = {}
         for field in self.fields.values():
             value = td.get(field.key)
-            if value.shape[-1] < field.stop:
-                raise ValueError(
-                    f"layout field {field.name!r} reads {field.key!r}[..., {field.start}:{field.stop}] "
-                    f"but that entry has only {value.shape[-1]} elements"
-                )
+            _check_width(field, value.shape[-1])
             out[field.name] = value[..., field.start:field.stop]
         return out
 
@@ -103,11 +105,7 @@ class ObservationLayout:
                     value = value.to("cpu", torch.float64)
                 # numpy's reshape and cast cost a third of torch's per-call dispatch at these sizes
                 array = arrays[field.key] = value.numpy().reshape(n, value.shape[-1]).astype(np.float64)
-            if array.shape[-1] < field.stop:
-                raise ValueError(
-                    f"layout field {field.name!r} reads {field.key!r}[..., {field.start}:{field.stop}] "
-                    f"but that entry has only {array.shape[-1]} elements"
-                )
+            _check_width(field, array.shape[-1])
             out[field.name] = array[:, field.start:field.stop]
         return out
 

@@ -119,15 +119,14 @@ def series_of(parts: list[tuple[Experiment, Optional[tuple]]], records: dict[str
                 continue
             seen_controller = True
         series.append(s)
-    own = {}
-    if lead is not None:
+    if not seen_controller and lead is not None:  # no controller runs: the trainer's own start-of-run figures
         own = {r.seed: r.own_controller_success for r in records.get(lead.name, [])
                if r.task == task and r.own_controller_success is not None}
-    if not seen_controller and own:  # no controller runs: the trainer's own measurements at the start of the runs
-        line = Series(METHOD_NAMES["controller"] + " (measured at the start of each run)", lead.name, "controller")
-        line.curves = {seed: ([0], [value]) for seed, value in own.items()}
-        line.budgets = {seed: 0 for seed in own}
-        series.append(line)
+        if own:
+            line = Series(METHOD_NAMES["controller"] + " (measured at the start of each run)", lead.name, "controller")
+            line.curves = {seed: ([0], [value]) for seed, value in own.items()}
+            line.budgets = {seed: 0 for seed in own}
+            series.append(line)
     labels = [s.label for s in series]
     for s in series:  # the same text from two experiments: say which is which
         if labels.count(s.label) > 1:

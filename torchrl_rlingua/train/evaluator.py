@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from typing import Optional
 
 from ..averaging import WeightAverage
@@ -31,21 +32,23 @@ class TrainingEvaluator:
         #: Wall-clock seconds this process spent evaluating (the policy's rounds and the controller's).
         self.seconds = 0.0
 
-    def controller_success(self, controller, round_index: int) -> float:
-        """The controller alone, on a round of its own (a TensorDict module writing ``"action"``)."""
+    @contextmanager
+    def _timed(self):
         began = time.time()
         try:
-            return evaluate_policy(self.env, controller, self.episodes,
-                                   seed=eval_round_seed(self.seed, round_index)).success_rate
+            yield
         finally:
             self.seconds += time.time() - began
 
+    def controller_success(self, controller, round_index: int) -> float:
+        """The controller alone, on a round of its own (a TensorDict module writing ``"action"``)."""
+        with self._timed():
+            return evaluate_policy(self.env, controller, self.episodes,
+                                   seed=eval_round_seed(self.seed, round_index)).success_rate
+
     def __call__(self, step: int, round_index: int, p: float) -> dict:
-        began = time.time()
-        try:
+        with self._timed():
             return self._evaluate(step, round_index, p)
-        finally:
-            self.seconds += time.time() - began
 
     def _evaluate(self, step: int, round_index: int, p: float) -> dict:
         round_seed = eval_round_seed(self.seed, round_index)
