@@ -42,6 +42,21 @@ def test_a_polished_controller_keeps_full_trust():
     assert again.trust == 1.0 and again.recent == [1.0, 1.0, 1.0]
 
 
+def test_a_damped_trust_moves_by_at_most_its_step_and_stays_above_its_floor():
+    selector, loss = DecayingBernoulliSelector(0.25, 1.0), _Loss()
+    trust = ControllerTrust(selector, loss, margin=0.1, window=1, step=0.25, floor=0.2)
+    trust.set_controller_success(0.3)
+    seen = [trust.observe(s) for s in (0.9, 0.9, 0.9, 0.9, 0.9, 0.0, 0.0)]
+    # target 0 for five evals (0.9 is past 0.3 + 0.1): down by 0.25 a time to the floor; then target 1, up by 0.25
+    assert seen == pytest.approx([0.75, 0.5, 0.25, 0.2, 0.2, 0.45, 0.7])
+    assert selector.p == pytest.approx(0.25 * 0.7) and loss.lambda_im == pytest.approx(2.0 * 0.7)
+    undamped = ControllerTrust(DecayingBernoulliSelector(0.25, 1.0), _Loss(), margin=0.1, window=1)
+    undamped.set_controller_success(0.3)
+    assert [undamped.observe(s) for s in (0.9, 0.0)] == [0.0, 1.0]  # the defaults jump straight to the target
+    with pytest.raises(ValueError, match="step"):
+        ControllerTrust(selector, loss, step=0.0)
+
+
 def _episode(tid, n, success_at):
     success = torch.zeros(n, 1, dtype=torch.bool)
     if success_at is not None:

@@ -39,7 +39,7 @@ class TrainConfig:
     controller: Optional[str] = None
     """A controller .py file (e.g. from ``rlingua synthesize``), compiled in the sandbox; default: the task's shipped controller."""
     controller_variant: Optional[str] = None
-    """A shipped controller by variant name (``rlingua tasks --variants`` lists them); default: the polished one."""
+    """A shipped controller by variant name (``rlingua tasks`` lists them); default: the polished one."""
 
     # -- RLingua -----------------------------------------------------------------------------------
     p_llm: float = 0.25
@@ -72,6 +72,10 @@ class TrainConfig:
     """``fixed``: the paper's blind decay of p and fixed imitation weights; ``trust``: scale p and the imitation weights down as the policy's eval success passes the controller's own (measured at the start; see ``torchrl_rlingua.train.trust``)."""
     trust_margin: float = 0.1
     """With ``schedule trust``: how far past the controller's success the policy must be for p and imitation to reach 0."""
+    trust_step: float = 1.0
+    """With ``schedule trust``: the most the trust may move per evaluation (1: straight to its target; smaller values damp the oscillation of an eval-level trust)."""
+    trust_floor: float = 0.0
+    """With ``schedule trust``: the lowest trust, so p and the imitation weights never fall below this share of the paper's schedule."""
 
     # -- TD3 ---------------------------------------------------------------------------------------
     gamma: float = 0.98
@@ -295,6 +299,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     _check(0 < cfg.tau <= 1, "tau", "in (0, 1]", cfg.tau)
     _check(0 <= cfg.her_ratio <= 1, "her_ratio", "in [0, 1]", cfg.her_ratio)
     _check(0 < cfg.trust_margin <= 1, "trust_margin", "in (0, 1]", cfg.trust_margin)
+    _check(0 < cfg.trust_step <= 1, "trust_step", "in (0, 1]", cfg.trust_step)
+    _check(0 <= cfg.trust_floor <= 1, "trust_floor", "in [0, 1]", cfg.trust_floor)
     _check(0 <= cfg.q_filter_below <= 1, "q_filter_below", "in [0, 1]", cfg.q_filter_below)
     _check(cfg.utd > 0, "utd", "> 0", cfg.utd)
     _check(all(h >= 1 for h in cfg.hidden) and len(cfg.hidden) > 0, "hidden", "positive layer sizes", cfg.hidden)

@@ -92,7 +92,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
                          device=B.resolve_device(cfg), compile=cfg.compile)
     trust = None
     if cfg.schedule == "trust" and cfg.uses_controller:
-        trust = ControllerTrust(selector, loss, margin=cfg.trust_margin)
+        trust = ControllerTrust(selector, loss, margin=cfg.trust_margin, step=cfg.trust_step, floor=cfg.trust_floor)
         trust.set_controller_success(progress["controller_success"])
         if "trust" in progress:
             trust.load_state_dict(progress["trust"])
