@@ -184,13 +184,16 @@ def test_sweep_stops_resumes_and_records_each_invocation(tmp_path):
     assert not (run / "summary.json").exists() and (run / "checkpoint" / "manifest.json").exists()
     assert json.loads((results / "PandaReach" / "tiny" / "controller-s0" / "summary.json").read_text())[
         "final_success"] == 1.0
+    assert sweep.main([str(path), "--results", str(results), "--jobs", "1", "--stop-at", "100"]) == 0  # there already
+    assert not (run / "summary.json").exists()
     assert sweep.main([str(path), "--results", str(results), "--jobs", "1", "--heldout", "2"]) == 0  # resumes, finishes
     assert json.loads((run / "summary.json").read_text())["frames"] == 200
     held = json.loads((run / "heldout.json").read_text())
     assert held["step"] == 200 and held["heldout"]["live"]["episodes"] == 2
     assert [e["step"] for e in held["earlier"]] == [100]  # the first measurement is kept
-    first, second = [shlex.split(line) for line in (run / "command.txt").read_text().splitlines()]
+    first, at, second = [shlex.split(line) for line in (run / "command.txt").read_text().splitlines()]
     assert first[:2] == ["rlingua", "train"] and "--resume" not in first and second[-1] == "--resume"
+    assert at[at.index("--stop-at") + 1] == "100" and at[-1] == "--resume"
     assert first[first.index("--stop-after") + 1] == "100" and "--preset" in first
     with open(run / "eval.csv") as f:
         assert [r["step"] for r in csv.DictReader(f)] == ["0", "100", "200"]

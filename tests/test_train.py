@@ -78,6 +78,8 @@ def test_plain_td3_checkpoints_without_controller_data(tmp_path):
     args = ["--total-steps", "200", "--eval-interval", "100", "--eval-episodes", "1", "--learning-starts", "50",
             "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--no-controller"]
     assert not train.main(args + ["--stop-after", "100"])["finished"]
+    # --stop-at counts the steps before the resume: at 100 already, a stop at 100 collects nothing more
+    assert train.main(args + ["--resume", "--stop-at", "100"])["frames"] == 100
     summary = train.main(args + ["--resume"])
     assert summary["finished"] and summary["routed_llm"] == 0 and summary["routed_rl"] + summary["pending"] == 200
 

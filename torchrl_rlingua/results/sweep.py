@@ -5,7 +5,7 @@
 --no-progress --threads 1`` in the repository, so the trainer records its own command relative to it
 (``command.txt``, one line per invocation). A run with ``summary.json`` is finished and skipped; one with a
 checkpoint is resumed with ``--resume``; ``stop_after`` stops each after that many steps of this
-invocation (resumable); with ``heldout`` each training run's last checkpoint is then evaluated on held-out
+invocation, ``stop_at`` once it has that many steps in all (both resumable); with ``heldout`` each training run's last checkpoint is then evaluated on held-out
 episodes (``rlingua eval RUN --episodes N``, skipped when heldout.json holds that step). The controller alone is evaluated in this process on the run's first eval
 round (``eval_round_seed(seed, 0)``), writing ``eval.csv`` (one row at step 0), ``summary.json`` and
 ``command.txt``.
@@ -42,23 +42,26 @@ def _shown(path: Path, root: Path) -> str:
 
 
 def train_command(exp: Experiment, task: str, method: str, seed: int, out: str, *, stop_after: Optional[int] = None,
-                  resume: bool = False) -> list[str]:
+                  stop_at: Optional[int] = None, resume: bool = False) -> list[str]:
     cmd = [sys.executable, "-m", "torchrl_rlingua", "train", *exp.train_flags(task, method, seed), "--out", out,
            "--no-progress", "--threads", "1"]
     if stop_after:
         cmd += ["--stop-after", str(stop_after)]
+    if stop_at:
+        cmd += ["--stop-at", str(stop_at)]
     if resume:
         cmd.append("--resume")
     return cmd
 
 
 def run_training(exp: Experiment, task: str, method: str, seed: int, out: Path, root: Path,
-                 stop_after: Optional[int] = None) -> str:
+                 stop_after: Optional[int] = None, stop_at: Optional[int] = None) -> str:
     """One training run, resumed if it has a checkpoint; a message for the sweep's log."""
     if (out / "summary.json").exists():
         return f"{out}: done already"
     resume = (out / "checkpoint" / "manifest.json").exists()
-    cmd = train_command(exp, task, method, seed, _shown(out, root), stop_after=stop_after, resume=resume)
+    cmd = train_command(exp, task, method, seed, _shown(out, root), stop_after=stop_after, stop_at=stop_at,
+                        resume=resume)
     out.mkdir(parents=True, exist_ok=True)
     started = time.time()
     with open(out / "log.txt", "a") as log:
@@ -144,7 +147,8 @@ def plan(exp: Experiment, tasks=None, seeds=None, methods=None) -> list[tuple[st
 
 
 def run_sweep(exp: Experiment, root: Path, results: Path, *, tasks=None, seeds=None, methods=None, jobs: int = 2,
-              stop_after: Optional[int] = None, heldout: int = 0, log=print) -> list[str]:
+              stop_after: Optional[int] = None, stop_at: Optional[int] = None, heldout: int = 0,
+              log=print) -> list[str]:
     """Run (or resume) the chosen runs of ``exp``, at most ``jobs`` at once; their messages in order.
     ``heldout`` > 0: then that many held-out episodes of each training run's last checkpoint."""
     runs = plan(exp, tasks, seeds, methods)
@@ -154,7 +158,7 @@ def run_sweep(exp: Experiment, root: Path, results: Path, *, tasks=None, seeds=N
         out = exp.run_dir(results, task, method, seed)
         if method == "controller":
             return run_controller_alone(exp, task, seed, out, root)
-        message = run_training(exp, task, method, seed, out, root, stop_after)
+        message = run_training(exp, task, method, seed, out, root, stop_after, stop_at)
         measured = run_heldout(out, root, heldout) if heldout > 0 and "FAILED" not in message else None
         return message if measured is None else f"{message}\n{measured}"
 

@@ -142,6 +142,8 @@ class TrainConfig:
     """Continue the run in ``out`` from its last checkpoint."""
     stop_after: Optional[int] = None
     """Checkpoint and stop after this many env steps of this invocation (resume later with --resume)."""
+    stop_at: Optional[int] = None
+    """Checkpoint and stop once the run has this many env steps in all, counting those before a resume (e.g. 30 000 on a run resumed from 15 000 runs 15 000 more)."""
     checkpoint_interval: int = 10_000
     """Env steps between checkpoints (one is also written at the end)."""
     threads: int = 1
@@ -164,7 +166,7 @@ class TrainConfig:
 
 
 #: Fields a preset may not set: they say which run this is, not how to train.
-RUN_FIELDS = ("task", "preset", "seed", "out", "resume", "stop_after", "progress")
+RUN_FIELDS = ("task", "preset", "seed", "out", "resume", "stop_after", "stop_at", "progress")
 
 
 def field_docs(cls=TrainConfig) -> dict[str, str]:
@@ -313,6 +315,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         _check(0 < cfg.eval_average < 1, "eval_average", "in (0, 1)", cfg.eval_average)
     if cfg.stop_after is not None:
         _check(cfg.stop_after >= 1, "stop_after", ">= 1", cfg.stop_after)
+    if cfg.stop_at is not None:
+        _check(cfg.stop_at >= 1, "stop_at", ">= 1", cfg.stop_at)
     if cfg.device == "cuda":
         import torch
 

@@ -40,7 +40,7 @@ def plain_torchrl_log() -> None:
 def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict:
     """Train; return the summary (also printed as the last JSON line by ``rlingua train``).
 
-    A run stopped by ``stop_after`` returns ``{"frames", "finished": False, "out"}``.
+    A run stopped by ``stop_after`` or ``stop_at`` returns ``{"frames", "finished": False, "out"}``.
     """
     cfg = resolved.config
     run = RunDir(cfg.out or f"runs/{cfg.run_name}")
@@ -118,8 +118,9 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         evaluate(frames)  # step 0: where the curve starts
     next_eval = (frames // cfg.eval_interval + 1) * cfg.eval_interval
     next_checkpoint = (frames // cfg.checkpoint_interval + 1) * cfg.checkpoint_interval
-    stop_at = frames + cfg.stop_after if cfg.stop_after else None
-    for batch in collector:
+    stops = [frames + cfg.stop_after] if cfg.stop_after else []
+    stop_at = min(stops + ([cfg.stop_at] if cfg.stop_at else []), default=None)
+    for batch in (collector if stop_at is None or frames < stop_at else ()):
         n = batch.numel()
         frames += n
         bar.update(n)
