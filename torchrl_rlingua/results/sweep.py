@@ -5,10 +5,11 @@
 --no-progress --threads 1`` in the repository, so the trainer records its own command relative to it
 (``command.txt``, one line per invocation). A run with ``summary.json`` is finished and skipped; one with a
 checkpoint is resumed with ``--resume``; ``stop_after`` stops each after that many steps of this
-invocation, ``stop_at`` once it has that many steps in all (both resumable); with ``heldout`` each training run's last checkpoint is then evaluated on held-out
-episodes (``rlingua eval RUN --episodes N``, skipped when heldout.json holds that step). The controller alone is evaluated in this process on the run's first eval
-round (``eval_round_seed(seed, 0)``), writing ``eval.csv`` (one row at step 0), ``summary.json`` and
-``command.txt``.
+invocation, ``stop_at`` once it has that many steps in all (both resumable); with ``heldout`` each
+training run's last checkpoint is then evaluated on held-out episodes (``rlingua eval RUN --episodes N``,
+skipped when heldout.json holds that step). The controller alone is evaluated in this process on the run's
+first eval round (``eval_round_seed(seed, 0)``), writing ``eval.csv`` (one row at step 0), ``summary.json``
+and ``command.txt``.
 """
 from __future__ import annotations
 
