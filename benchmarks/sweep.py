@@ -44,8 +44,8 @@ def main(argv=None) -> int:
     try:
         exp = find_experiment(args.experiment, experiments_dir(ROOT), ROOT)
         run_sweep(exp, ROOT, Path(args.results) if args.results else results_dir(ROOT), tasks=args.tasks,
-                  seeds=args.seeds, methods=args.methods, jobs=args.jobs, stop_after=args.stop_after, stop_at=args.stop_at,
-                  heldout=args.heldout, log=lambda m: print(m, flush=True))
+                  seeds=args.seeds, methods=args.methods, jobs=args.jobs, stop_after=args.stop_after,
+                  stop_at=args.stop_at, heldout=args.heldout, log=lambda m: print(m, flush=True))
     except ExperimentError as err:
         print(f"sweep.py: error: {err}", file=sys.stderr)
         return 2

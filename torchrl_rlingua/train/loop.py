@@ -118,8 +118,10 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         evaluate(frames)  # step 0: where the curve starts
     next_eval = (frames // cfg.eval_interval + 1) * cfg.eval_interval
     next_checkpoint = (frames // cfg.checkpoint_interval + 1) * cfg.checkpoint_interval
-    stops = [frames + cfg.stop_after] if cfg.stop_after else []
-    stop_at = min(stops + ([cfg.stop_at] if cfg.stop_at else []), default=None)
+    limits = [frames + cfg.stop_after] if cfg.stop_after else []
+    if cfg.stop_at:
+        limits.append(cfg.stop_at)
+    stop_at = min(limits, default=None)
     for batch in (collector if stop_at is None or frames < stop_at else ()):
         n = batch.numel()
         frames += n

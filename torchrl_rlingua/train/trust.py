@@ -13,7 +13,7 @@ passes it by ``margin``. The trust ``w`` moves towards ``w*`` by at most ``step`
 never below ``floor``; it scales p (through the selector's ``scale``) and the imitation and label
 weights. ``step = 1, floor = 0`` jumps straight to the target, which was measured to oscillate
 (docs/imperfect_controllers.md): the imitation switched off at once and the policy fell back
-below the controller. With a polished controller (``c ≈ 1``) the policy cannot pass it, so nothing
+below the controller; damped (step 0.25, floor 0.25) it fell back all the same. With a polished controller (``c ≈ 1``) the policy cannot pass it, so nothing
 changes. Not in the RLingua paper; ``--schedule trust [--trust-step S --trust-floor F]``.
 """
 from __future__ import annotations
