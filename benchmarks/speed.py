@@ -20,6 +20,7 @@ machine, compare ratios from one invocation, not rates across invocations.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import statistics
@@ -133,7 +134,6 @@ def collection(steps: int, extra: list[str], rounds: int = 3) -> dict:
     The CPU-time figures (``time.process_time``: this process's own compute) are the ones to compare
     on a shared machine, where other processes change the wall-clock rates from round to round.
     """
-    import functools
 
     import gymnasium as gym
     import panda_gym  # noqa: F401
@@ -212,6 +212,15 @@ def collection(steps: int, extra: list[str], rounds: int = 3) -> dict:
         for base in ("stock_collector", "stock_collector_with_buffer"):
             out[f"mixed_{clock}overhead_vs_{base.removeprefix('stock_collector').strip('_') or 'stock'}"] = (
                 out[base + suffix] / out["mixed_collector" + suffix] - 1)
+    # Paired per round (the host's speed drifts between rounds; the two runs of one round share it):
+    # the median over rounds of each round's overhead, and its quartiles.
+    for base in ("stock_collector", "stock_collector_with_buffer"):
+        per_round = [b / m - 1 for b, m in zip(cpu[base], cpu["mixed_collector"])]
+        name = base.removeprefix("stock_collector").strip("_") or "stock"
+        out[f"mixed_cpu_overhead_vs_{name}_paired_median"] = statistics.median(per_round)
+        out[f"mixed_cpu_overhead_vs_{name}_paired_quartiles"] = (
+            statistics.quantiles(per_round, n=4)[::2] if len(per_round) >= 2 else per_round * 2)
+    out["rounds"] = rounds
     out["runs"] = wall
     out["cpu_runs"] = cpu
     return out
@@ -233,8 +242,8 @@ def cpu_description() -> dict:
             "native_bf16": cpu_has_native_bf16(), "threads": torch.get_num_threads()}
 
 
-def in_subprocess(which: str, steps: int, extra: list[str]):
-    cmd = [sys.executable, __file__, "--child", which, "--steps", str(steps), "--", *extra]
+def in_subprocess(which: str, steps: int, extra: list[str], rounds: int = 3):
+    cmd = [sys.executable, __file__, "--child", which, "--steps", str(steps), "--rounds", str(rounds), "--", *extra]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=this_checkout_first())
     if proc.returncode != 0:
         raise RuntimeError(f"{which} failed:\n{proc.stderr[-3000:]}")
@@ -250,13 +259,16 @@ def main(argv=None) -> None:
                         "default: one variant 'ours' with the arguments after '--')")
     p.add_argument("--floor", action="store_true", help="also time a bare PyTorch TD3 update (compute floor)")
     p.add_argument("--collector", action="store_true", help="also time collection alone")
+    p.add_argument("--rounds", type=int, default=3,
+                   help="collection alone: alternating rounds of --steps steps each (paired medians over rounds)")
     p.add_argument("--child", default=None, help=argparse.SUPPRESS)
     p.add_argument("extra", nargs=argparse.REMAINDER, help="after '--': more train_rlingua.py arguments for ours")
     args = p.parse_args(argv)
     extra = [a for a in args.extra if a != "--"]
     if args.child:
-        print(json.dumps({"ours": ours, "sb3": sb3, "collection": collection, "floor": floor}[args.child](
-            args.steps, extra)))
+        child = {"ours": ours, "sb3": sb3, "collection": functools.partial(collection, rounds=args.rounds),
+                 "floor": floor}[args.child]
+        print(json.dumps(child(args.steps, extra)))
         return
     variants = dict(v.split("=", 1) for v in args.variant) if args.variant else {"ours": " ".join(extra)}
     results = {name: [] for name in [*variants, "sb3"]}
@@ -285,7 +297,7 @@ def main(argv=None) -> None:
     if args.floor:
         report["floor"] = in_subprocess("floor", 300, [])
     if args.collector:
-        report["collection"] = in_subprocess("collection", args.steps, [])
+        report["collection"] = in_subprocess("collection", args.steps, [], rounds=args.rounds)
     print(json.dumps(report, indent=2))
 
 

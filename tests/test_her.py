@@ -74,3 +74,45 @@ def test_overwritten_goals_are_not_used():
     index, end = store.write_episode(torch.zeros(8, 3))
     store.write_episode(torch.ones(8, 3))
     assert not store.valid(index[:6]).any() and store.valid(index[6:]).all()
+
+
+def test_every_routed_step_points_at_its_own_goal_and_its_episodes_last_step():
+    """Episodes of 1 to 7 steps, some cut by batch boundaries, controller and policy steps mixed: each stored
+    step's ("her", "index") holds its own achieved goal and ("her", "end") its episode's last one."""
+    from tensordict import TensorDict
+    from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+    from torchrl_rlingua.collectors.router import TransitionRouter
+    from torchrl_rlingua.data.her import HER_END, HER_INDEX
+
+    gen = torch.Generator().manual_seed(0)
+    lengths = torch.randint(1, 8, (40,), generator=gen)
+    tids = torch.repeat_interleave(torch.arange(40), lengths)
+    n = tids.shape[0]
+    last = torch.zeros(n, dtype=torch.bool)
+    last[lengths.cumsum(0) - 1] = True
+    achieved = torch.arange(n, dtype=torch.float32).unsqueeze(-1).expand(n, 3) + torch.tensor([0.0, 0.25, 0.5])
+    steps = TensorDict({"from_controller": torch.rand(n, 1, generator=gen) < 0.3, ("collector", "traj_ids"): tids,
+                        "next": {"achieved_goal": achieved, "done": last.unsqueeze(-1)}}, batch_size=[n])
+    store = GoalStore(1000, 3)
+    llm, rl = (TensorDictReplayBuffer(storage=LazyTensorStorage(1000)) for _ in range(2))
+    router = TransitionRouter(llm, rl, goal_store=store)
+    for start in range(0, n, 13):
+        router.route(steps[start:start + 13])
+    assert router.pending_frames == 0 and len(llm) + len(rl) == n and 0 < len(llm) < n
+    stored = torch.cat([llm[:], rl[:]], 0)
+    assert bool(stored["from_controller"][: len(llm)].all()) and not stored["from_controller"][len(llm):].any()
+    torch.testing.assert_close(store.get(stored[HER_INDEX]), stored["next", "achieved_goal"])
+    episode_last = achieved[last]  # [40, 3]: each episode's last achieved goal
+    torch.testing.assert_close(store.get(stored[HER_END]), episode_last[stored["collector", "traj_ids"]])
+    assert bool((store.traj_ids[stored[HER_INDEX]] == stored["collector", "traj_ids"]).all())
+    assert sorted(stored[HER_INDEX].tolist()) == list(range(n))  # each store position used once
+
+
+def test_writing_episodes_at_once_matches_writing_them_one_by_one():
+    goals = torch.randn(9, 3)
+    one_by_one, at_once = GoalStore(20, 3), GoalStore(20, 3)
+    pieces = [one_by_one.write_episode(goals[a:b], tid) for tid, (a, b) in enumerate([(0, 2), (2, 7), (7, 9)])]
+    index, end = at_once.write_episodes(goals, torch.tensor([2, 5, 2]), torch.tensor([0, 1, 2]))
+    assert torch.equal(index, torch.cat([i for i, _ in pieces])) and torch.equal(end, torch.cat([e for _, e in pieces]))
+    assert torch.equal(one_by_one.goals, at_once.goals) and torch.equal(one_by_one.traj_ids, at_once.traj_ids)

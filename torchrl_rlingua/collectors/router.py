@@ -73,51 +73,88 @@ class TransitionRouter(nn.Module):
             return
         traj_ids = flat.get(TRAJ_IDS).reshape(-1)
         done = flat.get(("next", "done")).reshape(flat.shape[0], -1).any(-1)
-        finished = []
+        flat = self._drop_unwritten(flat)
         # A trajectory's steps are one contiguous run of the flattened batch (one env row, in time
         # order), so runs of equal ids are its pieces: slices, not a boolean mask per trajectory.
         ids, counts = torch.unique_consecutive(traj_ids, return_counts=True)
         ends = counts.cumsum(0)
-        for tid, start, end in zip(ids.tolist(), (ends - counts).tolist(), ends.tolist()):
-            self._pending.setdefault(tid, []).append(flat[start:end])
-            if bool(done[end - 1]):
-                finished.append(self._close_episode(tid))
+        finished = done[ends - 1]
+        closed = []
+        whole = []  # runs that are whole episodes, begun in this batch
+        for tid, start, end, ended in zip(ids.tolist(), (ends - counts).tolist(), ends.tolist(), finished.tolist()):
+            whole.append(ended and tid not in self._pending)
+            if whole[-1]:
+                continue
+            if ended:
+                closed.append(self._close_episode(tid, flat[start:end]))
             else:  # held past this batch: own its memory (a collector may reuse its batch's)
-                self._pending[tid][-1] = self._pending[tid][-1].clone()
-        if finished:
-            self._write(torch.cat(finished, 0))
+                self._pending.setdefault(tid, []).append(flat[start:end].clone())
+        if any(whole):
+            # Short episodes are the common case: tag them all with one gather, not one slice each.
+            whole = torch.tensor(whole)
+            closed.append(self._tag_episodes([flat[whole.repeat_interleave(counts)]], ids[whole], counts[whole]))
+        self._write_episodes(closed)
 
     def flush(self) -> None:
         """Write every incomplete episode as if it had been truncated now."""
-        finished = [self._close_episode(tid) for tid in list(self._pending)]
-        if finished:
-            self._write(torch.cat(finished, 0))
+        self._write_episodes([self._close_episode(tid) for tid in list(self._pending)])
 
-    def _close_episode(self, tid: int) -> TensorDictBase:
-        """Tag a finished episode's steps: goal-store positions (HER), and its outcome."""
-        episode = torch.cat(self._pending.pop(tid), 0)
+    def _drop_unwritten(self, flat: TensorDictBase) -> TensorDictBase:
+        """Leave out the excluded entries before any copy, except those the episode tags still read."""
+        needed = {self.flag_key, self.achieved_goal_key, self.outcome_key}
+        drop = [key for key in self.exclude_keys if key not in needed]
+        return flat.exclude(*drop) if drop else flat
+
+    def _close_episode(self, tid: int, last: TensorDictBase | None = None) -> tuple[list[TensorDictBase], dict]:
+        """An episode begun in an earlier batch: its held pieces (and ``last``), tagged."""
+        pieces = self._pending.pop(tid, []) + ([last] if last is not None else [])
+        length = sum(piece.shape[0] for piece in pieces)
+        return self._tag_episodes(pieces, torch.tensor([tid]), torch.tensor([length]))
+
+    def _tag_episodes(self, pieces: list[TensorDictBase], tids: torch.Tensor,
+                      lengths: torch.Tensor) -> tuple[list[TensorDictBase], dict]:
+        """Per-step tags of ``E`` consecutive episodes whose steps are ``pieces`` in order: goal-store
+        positions (HER) and each episode's outcome. ``tids``, ``lengths``: ``int64[E]``."""
+        tags = {}
         if self.goal_store is not None:
-            index, end = self.goal_store.write_episode(episode.get(self.achieved_goal_key), tid)
-            episode.set(HER_INDEX, index)
-            episode.set(HER_END, end)
+            goals = torch.cat([piece.get(self.achieved_goal_key) for piece in pieces], 0)
+            tags[HER_INDEX], tags[HER_END] = self.goal_store.write_episodes(goals, lengths, tids)
         if self.outcome_key is not None:
-            success = episode.get(self.outcome_key).reshape(episode.shape[0], -1).any(-1)
-            solved = bool(success[-1]) if self.outcome_at == "final" else bool(success.any())
-            episode.set(self.episode_success_key, torch.full((episode.shape[0], 1), solved))
-        return episode
+            success = torch.cat([piece.get(self.outcome_key).reshape(piece.shape[0], -1).any(-1) for piece in pieces])
+            episode = torch.repeat_interleave(torch.arange(lengths.shape[0]), lengths)
+            if self.outcome_at == "final":
+                solved = success[lengths.cumsum(0) - 1]
+            else:
+                solved = torch.zeros(lengths.shape[0], dtype=torch.int64).index_add_(0, episode, success.long()) > 0
+            tags[self.episode_success_key] = solved[episode].unsqueeze(-1)
+        return pieces, tags
+
+    def _write_episodes(self, closed: list[tuple[list[TensorDictBase], dict]]) -> None:
+        """Write closed episodes, each contiguous, with one concatenation for all of them."""
+        if not closed:
+            return
+        pieces = [piece for episode_pieces, _ in closed for piece in episode_pieces]
+        steps = pieces[0] if len(pieces) == 1 else torch.cat(pieces, 0)
+        for key in closed[0][1]:
+            steps.set(key, torch.cat([tags[key] for _, tags in closed], 0))
+        self._write(steps)
 
     def _write(self, flat: TensorDictBase) -> None:
         if self.exclude_keys:
             flat = flat.exclude(*self.exclude_keys)
         flag = flat.get(self.flag_key).reshape(-1).bool()
-        n_llm = int(flag.sum())
-        # An empty selection would still report numel() == 1, so test the counts instead.
-        if n_llm:
-            self.llm_buffer.extend(flat[flag])
-        if n_llm < flat.shape[0]:
-            self.rl_buffer.extend(flat[~flag])
+        n, n_llm = flat.shape[0], int(flag.sum())
+        if n_llm == n:
+            self.llm_buffer.extend(flat)
+        elif n_llm == 0:
+            self.rl_buffer.extend(flat)
+        else:
+            # One gather, controller steps first (stable: each buffer keeps the steps' order), and two views.
+            ordered = flat[torch.argsort((~flag).to(torch.uint8), stable=True)]
+            self.llm_buffer.extend(ordered[:n_llm])
+            self.rl_buffer.extend(ordered[n_llm:])
         self.routed_llm += n_llm
-        self.routed_rl += flat.shape[0] - n_llm
+        self.routed_rl += n - n_llm
 
     def get_extra_state(self) -> dict:
         # Plain dicts, so that any checkpoint format can hold them.

@@ -48,13 +48,22 @@ class GoalStore(nn.Module):
     def write_episode(self, achieved_goals: torch.Tensor, traj_id: int = -1) -> tuple[torch.Tensor, torch.Tensor]:
         """Store one episode's ``[T, G]`` achieved goals; return its ``(index [T], end [T])``."""
         t = achieved_goals.shape[0]
+        return self.write_episodes(achieved_goals, torch.tensor([t]), torch.tensor([traj_id]))
+
+    def write_episodes(self, achieved_goals: torch.Tensor, lengths: torch.Tensor,
+                       traj_ids: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Store ``E`` consecutive episodes at once: ``achieved_goals [N, G]`` (N = ``lengths.sum()``),
+        ``lengths int64[E]``, ``traj_ids int64[E]``; return ``(index [N], end [N])``."""
+        n = achieved_goals.shape[0]
+        if int(lengths.sum()) != n:
+            raise ValueError(f"episode lengths sum to {int(lengths.sum())}, but {n} achieved goals were given")
         start = int(self.count)
-        index = torch.arange(start, start + t)
-        slots = index % self.capacity
-        self.goals[slots.to(self.goals.device)] = achieved_goals.to(self.goals.device, self.goals.dtype)
-        self.traj_ids[slots.to(self.goals.device)] = traj_id
-        self.count.add_(t)
-        return index, torch.full((t,), start + t - 1, dtype=torch.int64)
+        index = torch.arange(start, start + n)
+        slots = (index % self.capacity).to(self.goals.device)
+        self.goals[slots] = achieved_goals.to(self.goals.device, self.goals.dtype)
+        self.traj_ids[slots] = torch.repeat_interleave(traj_ids, lengths).to(self.goals.device)
+        self.count.add_(n)
+        return index, torch.repeat_interleave(start + lengths.cumsum(0) - 1, lengths)
 
     def valid(self, index: torch.Tensor) -> torch.Tensor:
         """True where ``index`` still points at a stored (not overwritten) step."""
