@@ -116,6 +116,56 @@ def test_multiprocess_collection_routes_correctly():
     assert collector.p == pytest.approx(0.5 * 0.999**400)
 
 
+def test_async_collection_routes_every_step_once_with_p_decaying_per_batch():
+    import time
+
+    store = GoalStore(10_000, 3)
+    collector, llm, rl, _, _ = build(0.5, decay=0.999, total=400, fpb=50, goal_store=store, backend="process",
+                                     num_collectors=1, sync=False)
+    try:
+        assert type(collector.inner).__name__ == "MultiAsyncCollector"
+        batches = []
+        for batch in collector:
+            batches.append(batch.clone())
+            time.sleep(0.05)  # a learner's updates, while the collector process steps on
+        collector.router.flush()
+    finally:
+        collector.shutdown()
+    data = torch.cat([b.reshape(-1) for b in batches])
+    assert data.shape[0] == 400 and len(llm) + len(rl) == 400 and int(store.count) == 400
+    assert len(llm) == int(data["from_controller"].sum()) and llm[:]["from_controller"].all()
+    assert collector.p == pytest.approx(0.5 * 0.999**400)
+
+
+def test_the_collector_process_acts_with_the_weights_pushed_after_each_batch():
+    """The trainer's process backend (atomic shared-memory weights): weights changed in the learner reach the
+    worker at the next push, so a later batch is acted by them (zeroed weights, a fixed bias: one action)."""
+    from torchrl_rlingua.train import TrainConfig
+    from torchrl_rlingua.train.builders import collector_backend
+
+    env = make_reach(seed=0)
+    actor, _, _ = make_small_policy(env)
+    controller = ControllerModule(PANDA_CONTROLLERS["PandaReach"], env.observation_layout, env.action_layout)
+    llm, rl = make_buffers()
+    collector = LLMMixedCollector(make_reach, actor, controller, DecayingBernoulliSelector(0.0, 1.0), frames_per_batch=20,
+                                  total_frames=200, llm_buffer=llm, rl_buffer=rl,
+                                  **collector_backend(TrainConfig(backend="process", async_collection=True)))
+    try:
+        batches = iter(collector)
+        first = next(batches)["action"]
+        assert first.std(0).min() > 0  # the random initial actor: actions follow the observations
+        with torch.no_grad():
+            for param in actor.parameters():
+                param.zero_()
+            list(actor.parameters())[-1].fill_(0.5)
+        collector.update_policy_weights_()
+        later = [b["action"] for _, b in zip(range(3), batches)][-1]  # the batch in flight may be the old actor's
+    finally:
+        collector.shutdown()
+    expected = actor(env.reset())["action"]
+    assert torch.allclose(later, expected.expand_as(later), atol=1e-6) and not torch.allclose(first, later)
+
+
 def test_per_episode_mixing_gives_each_episode_one_actor():
     collector, llm, rl, _, _ = build(0.5, total=1500, fpb=150, per_episode=True)
     data = collect_all(collector)

@@ -101,6 +101,8 @@ def test_a_preset_file_of_ones_own(tmp_path):
     (["--gamma", "abc"], "--gamma must be a number, got 'abc'"),
     (["--preset", "fastest"], "--preset must be one of best, paper or a .toml file"),
     (["--controller-variant", "nope"], "--controller-variant: task 'PandaReach' has no controller variant 'nope'"),
+    (["--async-collection"], "--async-collection needs --backend process --collectors 1"),
+    (["--async-collection", "--backend", "process", "--collectors", "2"], "got --backend process --collectors 2"),
 ])
 def test_bad_settings_are_one_line_errors_naming_the_flag(flags, message, tmp_path, capsys):
     assert cli_main(["train", *flags, "--out", str(tmp_path / "run")]) == 2

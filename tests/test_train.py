@@ -8,7 +8,7 @@ import torch
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from torchrl_rlingua.evaluation import eval_round_seed
-from torchrl_rlingua.train import resolve, train
+from torchrl_rlingua.train import ConfigError, resolve, train
 from torchrl_rlingua.train.config import config_parser, overrides_from_namespace
 from torchrl_rlingua.train.evaluator import CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND
 
@@ -80,8 +80,13 @@ def test_plain_td3_checkpoints_without_controller_data(tmp_path):
     assert not train.main(args + ["--stop-after", "100"])["finished"]
     # --stop-at counts the steps before the resume: at 100 already, a stop at 100 collects nothing more
     assert train.main(args + ["--resume", "--stop-at", "100"])["frames"] == 100
-    summary = train.main(args + ["--resume"])
+    # The run's own settings come back with --resume alone; a flag that contradicts one is a one-line error.
+    with pytest.raises(ConfigError, match="--resume: --batch-size 32 differs from the run's own setting \\(16\\)"):
+        train.main(["--out", str(tmp_path), "--resume", "--batch-size", "32"])
+    summary = train.main(["--out", str(tmp_path), "--resume", "--no-progress"])
     assert summary["finished"] and summary["routed_llm"] == 0 and summary["routed_rl"] + summary["pending"] == 200
+    config = json.loads((tmp_path / "config.json").read_text())
+    assert config["method"] == "td3" and config["batch_size"] == 16 and config["total_steps"] == 200
 
 
 def test_p_min_keeps_the_controller_acting_after_the_decay(tmp_path):

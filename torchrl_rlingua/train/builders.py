@@ -162,7 +162,13 @@ def collector_backend(cfg: TrainConfig) -> dict:
     """The ``torchrl.collectors.Collector`` keywords that select the backend (none for ``direct``)."""
     if cfg.backend == "direct":
         return {}
-    options = {"backend": cfg.backend, "num_collectors": cfg.collectors, "sync": True}
+    options = {"backend": cfg.backend, "num_collectors": cfg.collectors, "sync": not cfg.async_collection}
+    if cfg.backend == "process":
+        from torchrl.weight_update import SharedMemWeightSyncScheme
+
+        # Atomic: a worker acting while the learner updates (--async-collection) reads one version of the
+        # weights, the one pushed with the last batch, never a mix of two (TorchRL 0.16's default).
+        options["weight_sync_schemes"] = {"policy": SharedMemWeightSyncScheme(atomic=True)}
     if cfg.backend == "ray":
         try:
             import ray  # noqa: F401

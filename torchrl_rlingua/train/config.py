@@ -120,6 +120,8 @@ class TrainConfig:
     """Where envs step: ``direct`` (in this process; p decays after every env step), ``process`` (TorchRL's multi-process collectors) or ``ray`` (TorchRL's Ray collectors; p is pushed to the workers with the weights once per batch)."""
     collectors: int = 1
     """Collector workers for the ``process`` and ``ray`` backends (each runs its own env)."""
+    async_collection: bool = False
+    """With ``--backend process --collectors 1``: the collector process steps the env for the next batch while this process updates on the current one (TorchRL's ``MultiAsyncCollector``), so env steps overlap the updates and the policy acts with weights up to one batch old. It pays where a core is free for the collector; p decays per batch, as with any collector process."""
     num_envs: int = 1
     """Envs stepped together in each collector (a batch of ``num_envs``; the mix is drawn per env, seeds ``seed``, ``seed + 1``, ...). ``frames_per_batch`` must be a multiple of it."""
     vector_env: Literal["serial", "parallel"] = "serial"
@@ -330,6 +332,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise ConfigError(f"--frames-per-batch {cfg.frames_per_batch} is not a multiple of --num-envs {cfg.num_envs}")
     if cfg.backend == "direct" and cfg.collectors > 1:
         raise ConfigError(f"--collectors {cfg.collectors} needs --backend process or ray")
+    if cfg.async_collection and (cfg.backend != "process" or cfg.collectors != 1):
+        raise ConfigError(f"--async-collection needs --backend process --collectors 1 (one collector process beside "
+                          f"the learner), got --backend {cfg.backend} --collectors {cfg.collectors}")
     if cfg.ray_address is not None and cfg.backend != "ray":
         raise ConfigError("--ray-address needs --backend ray")
     if cfg.controller is not None and cfg.controller_variant is not None:

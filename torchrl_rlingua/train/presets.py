@@ -74,13 +74,27 @@ def _source(preset: str, section_name: str, section: dict) -> dict:
             "results": list(section.get("results", []))}
 
 
+#: Settings a resumed run may change: how far and how it goes on, not what it is.
+RESUME_MAY_CHANGE = ("total_steps", "stop_after", "stop_at", "resume", "out", "progress", "threads", "compile",
+                     "logger", "eval_interval", "eval_episodes", "checkpoint_interval")
+
+
 def resolve(overrides: dict) -> ResolvedConfig:
     """The config of a run: defaults < family ``paper`` section < preset < ``overrides`` (the flags given).
+
+    With ``resume`` and a run folder holding a ``config.json``, the run's own saved settings take
+    the place of the defaults and presets: ``rlingua train --out RUN --resume`` continues the run as
+    it was started. Only :data:`RESUME_MAY_CHANGE` may differ from them (e.g. a larger
+    ``--total-steps``); a flag that contradicts another saved setting is an error.
 
     Raises :class:`~.config.ConfigError` for an unknown task or preset, or an invalid value.
     """
     from ..tasks import UnknownTaskError, get_task
 
+    if overrides.get("resume"):
+        resumed = _resolve_resumed(overrides)
+        if resumed is not None:
+            return resumed
     task = overrides.get("task", TrainConfig.task)
     try:
         spec = get_task(task)
@@ -118,3 +132,45 @@ def resolve(overrides: dict) -> ResolvedConfig:
     values["task"] = task if ":" in task else spec.name  # "module:Task" keeps its module for resumes
     config = validate(TrainConfig(**values))
     return ResolvedConfig(config=config, preset=preset, sources=sources, overrides=dict(overrides))
+
+
+def _resolve_resumed(overrides: dict) -> ResolvedConfig | None:
+    """The saved config of the run being resumed, with the flags that may change applied; None if there is none."""
+    import json
+
+    from ..tasks import UnknownTaskError, get_task
+
+    identity = {k: overrides[k] for k in ("task", "method", "seed") if k in overrides}
+    run = Path(overrides.get("out") or f"runs/{TrainConfig(**identity).run_name}")
+    if not (run / "config.json").exists():
+        return None
+    known = {f.name for f in dataclasses.fields(TrainConfig)}
+    per_invocation = ("stop_after", "stop_at")  # where the last invocation was to stop, not where this one is
+    saved = {k: v for k, v in json.loads((run / "config.json").read_text()).items()
+             if k in known and k not in per_invocation}
+    for name, value in overrides.items():
+        if name in RESUME_MAY_CHANGE or name not in saved:
+            continue
+        given = value
+        if name == "task" and ":" not in value:
+            try:
+                given = get_task(value).name
+            except UnknownTaskError as err:
+                raise ConfigError(f"--task: {err}") from None
+        if _comparable(given) != _comparable(saved[name]):
+            raise ConfigError(f"--resume: {flag(name)} {_shown(value)} differs from the run's own setting "
+                              f"({_shown(saved[name])}) in {run}; a resumed run keeps its settings: drop the flag, "
+                              f"or start a new run with another --out")
+    config = validate(TrainConfig(**{**saved, **overrides}))
+    meta_path = run / "run.json"
+    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    return ResolvedConfig(config=config, preset=meta.get("preset", config.preset), sources=meta.get("sources", []),
+                          overrides=dict(overrides))
+
+
+def _comparable(value):
+    return [_comparable(v) for v in value] if isinstance(value, (list, tuple)) else value
+
+
+def _shown(value) -> str:
+    return " ".join(map(str, value)) if isinstance(value, (list, tuple)) else str(value)
