@@ -314,3 +314,34 @@ def test_against_controller_measures_the_gap_at_the_states_the_actor_visits(tmp_
     assert deviation.gap_stalled is not None and deviation.sign_flips == [0.0, 0.0, 0.0]  # a zero action flips nothing
     text = format_deviations([deviation], action_dim_names(env.action_layout))
     assert text.startswith("live: success 0.00 over 2 held-out episodes") and "gripper_displacement[2]" in text
+
+
+def test_sigterm_stops_the_run_at_the_next_batch_with_a_checkpoint_that_resumes(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    run = tmp_path / "run"
+    flags = ["--task", "PandaReach", "--total-steps", "100000", "--eval-interval", "100000", "--eval-episodes", "1",
+             "--learning-starts", "50", "--batch-size", "16", "--hidden", "32", "32", "--no-progress", "--out", str(run)]
+    proc = subprocess.Popen([sys.executable, "-m", "torchrl_rlingua", "train", *flags], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    try:
+        deadline = time.time() + 900
+        while not any(run.rglob("*p_llm*")):  # the logger's first line: the loop has collected a batch
+            assert proc.poll() is None and time.time() < deadline, proc.stderr.read()[-2000:] if proc.poll() else "no batch"
+            time.sleep(0.5)
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=900)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err[-2000:]
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary["stopped_by"] == "SIGTERM" and not summary["finished"] and 0 < summary["frames"] < 100000
+    assert "SIGTERM: the run stops after this batch" in err
+    progress = json.loads((run / "progress.json").read_text())
+    assert progress["updates"] > 0 and (run / "checkpoint" / "manifest.json").exists()
+    resumed = train(resolve(overrides_from_namespace(config_parser().parse_args(
+        ["--out", str(run), "--resume", "--no-progress", "--stop-at", str(summary["frames"] + 50)]))))
+    assert resumed["frames"] == summary["frames"] + 50

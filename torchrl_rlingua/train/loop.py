@@ -18,6 +18,7 @@ from ..plotting import plot_learning_curve
 from . import builders as B
 from .config import ConfigError
 from .evaluator import CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator
+from .interrupt import StopRequest
 from .learner import TD3Learner
 from .presets import ResolvedConfig
 from .run_dir import RunDir
@@ -122,27 +123,28 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     if cfg.stop_at:
         limits.append(cfg.stop_at)
     stop_at = min(limits, default=None)
-    for batch in (collector if stop_at is None or frames < stop_at else ()):
-        n = batch.numel()
-        frames += n
-        bar.update(n)
-        if nets.normalizer is not None:
-            nets.normalizer.update(batch)
-        # Transitions reach the buffers when their episode ends: the first may still be in flight.
-        if frames >= cfg.learning_starts and len(buffers.rl_buffer) + len(buffers.llm_buffer) > 0:
-            for name, value in learner.update(buffers.rl_buffer, buffers.llm_buffer, int(n * cfg.utd)).items():
-                logger.log_scalar(f"train/{name}", value, step=frames)
-            B.sync_acting_weights(nets)
-        logger.log_scalar("train/p_llm", collector.p, step=frames)
-        logger.log_scalar("train/from_controller", batch["from_controller"].float().mean().item(), step=frames)
-        if frames >= next_eval:
-            evaluate(frames)
-            next_eval += cfg.eval_interval
-        if frames >= next_checkpoint:
-            save()
-            next_checkpoint += cfg.checkpoint_interval
-        if stop_at is not None and frames >= stop_at:
-            break
+    with StopRequest() as stop_request:  # Ctrl-C / SIGTERM: stop at the next batch, checkpointed
+        for batch in (collector if stop_at is None or frames < stop_at else ()):
+            n = batch.numel()
+            frames += n
+            bar.update(n)
+            if nets.normalizer is not None:
+                nets.normalizer.update(batch)
+            # Transitions reach the buffers when their episode ends: the first may still be in flight.
+            if frames >= cfg.learning_starts and len(buffers.rl_buffer) + len(buffers.llm_buffer) > 0:
+                for name, value in learner.update(buffers.rl_buffer, buffers.llm_buffer, int(n * cfg.utd)).items():
+                    logger.log_scalar(f"train/{name}", value, step=frames)
+                B.sync_acting_weights(nets)
+            logger.log_scalar("train/p_llm", collector.p, step=frames)
+            logger.log_scalar("train/from_controller", batch["from_controller"].float().mean().item(), step=frames)
+            if frames >= next_eval:
+                evaluate(frames)
+                next_eval += cfg.eval_interval
+            if frames >= next_checkpoint:
+                save()
+                next_checkpoint += cfg.checkpoint_interval
+            if (stop_at is not None and frames >= stop_at) or stop_request:
+                break
     loop_seconds, eval_seconds = time.time() - loop_started, evaluator.seconds
     finished = frames >= cfg.total_steps
     if finished and progress["evals"][-1]["step"] != frames:
@@ -151,7 +153,8 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     save()
     collector.shutdown()
     if not finished:
-        return {"frames": frames, "finished": False, "out": str(run.path), "resume_with": "--resume"}
+        stopped = {"stopped_by": stop_request.signal_name} if stop_request else {}
+        return {"frames": frames, "finished": False, "out": str(run.path), "resume_with": "--resume", **stopped}
 
     run.write_eval_csv(progress["evals"])
     plot_learning_curve(run.path / "eval.csv", run.path / "learning_curve.png", title=f"{cfg.task} ({cfg.method})")
