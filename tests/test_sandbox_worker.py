@@ -207,3 +207,35 @@ def test_printed_lines_and_watched_globals_come_back_bounded():
         assert 0 < len(fn.printed) <= 50 and all(len(p) <= 300 for p in fn.printed)
     finally:
         fn.close()
+
+
+def test_the_worker_imports_the_primitives_without_torch():
+    """The code-template primitives reach the worker by import path; importing them must not drag torch,
+    tensordict or the simulators into the worker (seconds per start, and a wider surface for hostile code)."""
+    import subprocess
+    import sys
+
+    from torchrl_rlingua.llm.primitives import available_primitives
+    from torchrl_rlingua.sandbox.api import split_allowed_names
+
+    _, paths, _ = split_allowed_names(available_primitives())
+    modules = sorted({p.partition(":")[0] for p in paths.values()})
+    probe = ("import importlib, sys\n"
+             f"for m in {modules!r}: importlib.import_module(m)\n"
+             "print(sorted({m.split('.')[0] for m in sys.modules} & "
+             "{'torch', 'tensordict', 'torchrl', 'gymnasium', 'robosuite', 'mujoco', 'pybullet'}))\n")
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, {root!r})\n" + probe],
+                         capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", out
+    fn = compile_controller("def controller(a, b):\n    return np.array([float(is_close(a, b, 0.1))])\n",
+                            allowed_names=available_primitives())
+    try:
+        assert fn(np.zeros(3), np.zeros(3))[0] == 1.0
+        try:
+            maps = open(f"/proc/{fn.pid}/maps").read()
+        except OSError:
+            maps = ""  # not readable as this user: the import probe above is the check
+        assert "libtorch" not in maps
+    finally:
+        fn.close()

@@ -1,7 +1,19 @@
-"""Rule-based controllers (the LLM's output) as TensorDict modules, and their named layouts."""
-from ..layouts import ActionLayout, ObservationLayout
-from .loading import load_controller_file, load_task_controller, read_controller_header
-from .module import ControllerFailure, ControllerModule
+"""Rule-based controllers (the LLM's output) as TensorDict modules, and their named layouts.
 
-__all__ = ["ActionLayout", "ControllerFailure", "ControllerModule", "ObservationLayout", "load_controller_file",
-           "load_task_controller", "read_controller_header"]
+The names below load on first use: the sandbox worker imports
+:mod:`torchrl_rlingua.controllers.rlbench.primitives` and must not pull torch in with it.
+"""
+from importlib import import_module
+
+_EXPORTS = {"ActionLayout": "..layouts", "ObservationLayout": "..layouts",
+            "load_controller_file": ".loading", "load_task_controller": ".loading",
+            "read_controller_header": ".loading", "ControllerFailure": ".module", "ControllerModule": ".module"}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(_EXPORTS[name], __name__), name)
+    globals()[name] = value
+    return value
