@@ -130,6 +130,18 @@ def test_rlingua_train_refuses_to_overwrite_a_run(tmp_path, capsys):
     assert "already holds a run: pass --resume" in capsys.readouterr().err
 
 
+def test_the_result_line_to_a_closed_reader_ends_quietly():
+    """A sweep stopped with Ctrl-C closes the pipe its trainings print their summary to: no traceback."""
+    import os
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    code = "from torchrl_rlingua.cli import _print_to_a_reader_that_may_be_gone as p; p('{}' * 50000); print('more')"
+    out = subprocess.run([sys.executable, "-c", code], stdout=write_end, stderr=subprocess.PIPE, text=True, timeout=300)
+    os.close(write_end)
+    assert out.returncode == 0 and out.stderr == "", out.stderr[-500:]
+
+
 def test_the_console_command_is_installed():
     out = subprocess.run([sys.executable, "-m", "torchrl_rlingua", "train", "--help"], capture_output=True, text=True,
                          timeout=300)

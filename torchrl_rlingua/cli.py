@@ -88,8 +88,17 @@ def cmd_train(args) -> int:
     except ConfigError as err:
         print(f"rlingua train: error: {err}", file=sys.stderr)
         return 2
-    print(json.dumps(summary))
+    _print_to_a_reader_that_may_be_gone(json.dumps(summary))
     return 0
+
+
+def _print_to_a_reader_that_may_be_gone(text: str) -> None:
+    """Print a result line; if the reading end of stdout has closed (a sweep stopped with Ctrl-C), the run's
+    files already hold it, so end quietly instead of with a BrokenPipeError traceback."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at interpreter exit
 
 
 def cmd_eval(args) -> int:
