@@ -7,7 +7,8 @@ from datetime import timedelta
 from typing import Callable, Iterator
 
 from tensordict import TensorDictBase
-from tensordict.nn import TensorDictModuleBase, TensorDictSequential
+from tensordict.nn import TensorDictModuleBase
+from torch import nn
 from torchrl.collectors import BaseCollector, Collector
 from torchrl.data import ReplayBuffer
 
@@ -32,6 +33,22 @@ def _allow_slow_ray_workers() -> None:
         _ray._DIST_TIMEOUT = RAY_WEIGHT_SYNC_TIMEOUT
 
 
+class PolicyThenMixer(TensorDictModuleBase):
+    """``mixer(policy(td))``: what ``TensorDictSequential(policy, mixer)`` computes, without its per-call key
+    checks (~40 µs per env step). The two modules sit in ``module`` as ``0`` and ``1``, as in
+    ``TensorDictSequential``, so state dicts and collector checkpoints keep their keys."""
+
+    def __init__(self, policy: TensorDictModuleBase, mixer: ControllerMixer):
+        super().__init__()
+        self.module = nn.ModuleList([policy, mixer])
+        self.in_keys = list(dict.fromkeys([*policy.in_keys, *(k for k in mixer.in_keys if k not in policy.out_keys)]))
+        self.out_keys = list(dict.fromkeys([*policy.out_keys, *mixer.out_keys]))
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        policy, mixer = self.module
+        return mixer(policy(tensordict))
+
+
 class LLMMixedCollector(BaseCollector):
     """Collects with ``policy`` or, with probability ``selector.p`` per env step, with ``controller``.
 
@@ -41,7 +58,7 @@ class LLMMixedCollector(BaseCollector):
     collector yields them) after they have been routed, so stock trainers and plain loops both work.
     Don't also give the batches to a trainer's replay-buffer hook: they are already stored.
 
-    Internally the policy becomes ``TensorDictSequential(policy, ControllerMixer(controller, selector))``
+    Internally the policy becomes ``PolicyThenMixer(policy, ControllerMixer(controller, selector))``
     and runs in a stock :class:`torchrl.collectors.Collector`, so ``backend=``,
     ``num_collectors=`` and every other ``Collector`` keyword work; routing happens in the main process.
 
@@ -92,7 +109,7 @@ class LLMMixedCollector(BaseCollector):
         in_process = collector_kwargs.get("num_collectors") is None and collector_kwargs.get("backend", "direct") == "direct"
         self.mixer = ControllerMixer(controller, selector, flag_key=flag_key, advance_per_step=in_process,
                                      label_key=label_key, per_episode=per_episode)
-        self.policy = TensorDictSequential(policy, self.mixer)
+        self.policy = PolicyThenMixer(policy, self.mixer)
         self.router = TransitionRouter(llm_buffer, rl_buffer, flag_key=flag_key, goal_store=goal_store,
                                        exclude_keys=exclude_keys, outcome_key=outcome_key, outcome_at=outcome_at)
         self.llm_buffer, self.rl_buffer, self.goal_store = llm_buffer, rl_buffer, goal_store

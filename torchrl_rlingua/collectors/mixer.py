@@ -67,25 +67,25 @@ class ControllerMixer(TensorDictModuleBase):
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         batch = tensordict.batch_size
-        etype = exploration_type()
-        no = torch.zeros(*batch, 1, dtype=torch.bool, device=tensordict.device)
-        if etype not in (ExplorationType.RANDOM, None):
+        if exploration_type() not in (ExplorationType.RANDOM, None):
+            no = torch.zeros(*batch, 1, dtype=torch.bool, device=tensordict.device)
             tensordict.set(self.flag_key, no)
             tensordict.set(self.failed_key, no)
             return tensordict
         use = self._draw(tensordict)
-        failed = no
-        if use.any() or self.controller.stateful or self.label_key:
-            out = self.controller(tensordict.select(*self.controller.in_keys, strict=False).copy())
-            ok = out.get(self.controller.ok_key)
+        controller = self.controller
+        if use.any() or controller.stateful or self.label_key:
+            ctrl_action, ok = controller.actions(tensordict)  # reads the in_keys only: no copy of the batch
             failed = ~ok
             use = use & ok
             policy_action = tensordict.get(self.action_key)
-            ctrl_action = out.get(self.controller.out_key).to(policy_action.dtype)
+            ctrl_action = ctrl_action.to(policy_action.dtype)
             tensordict.set(self.action_key, torch.where(use, ctrl_action, policy_action))
             if self.label_key:
                 tensordict.set(self.label_key, ctrl_action)
                 tensordict.set(self.label_ok_key, ok)
+        else:
+            failed = torch.zeros_like(use)  # nothing was asked
         tensordict.set(self.flag_key, use)
         tensordict.set(self.failed_key, failed)
         if self.advance_per_step:

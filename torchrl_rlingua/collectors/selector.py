@@ -54,17 +54,19 @@ class DecayingBernoulliSelector(nn.Module):
     @property
     def p(self) -> float:
         """Current probability of using the controller."""
-        # Python floats: this runs every env step, and five scalar tensor ops cost ~10× more.
-        decayed = int(self.frames) - self.warmup_frames
+        # Python floats, buffers read from ``_buffers``: this runs every env step, where five scalar tensor
+        # ops cost ~10× more and nn.Module's attribute lookup of a buffer ~1 µs each.
+        b = self._buffers
+        decayed = b["frames"].item() - self.warmup_frames
         if decayed < 0:
             return 1.0
-        return max(float(self.scale) * float(self.p0) * float(self.decay) ** decayed, float(self.p_min))
+        return max(b["scale"].item() * b["p0"].item() * b["decay"].item() ** decayed, b["p_min"].item())
 
     def step(self, n_frames: int = 1) -> None:
         """Advance the schedule by ``n_frames`` env steps."""
         if n_frames < 0:
             raise ValueError(f"n_frames must be >= 0, got {n_frames}")
-        self.frames.add_(int(n_frames))
+        self._buffers["frames"].add_(int(n_frames))
 
     def set_frames(self, n_frames: int) -> None:
         """Set the number of env steps the schedule has seen."""

@@ -153,13 +153,15 @@ class ControllerModule(TensorDictModuleBase):
 
     # -- forward ------------------------------------------------------------------------------
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        if self.td_in_out:
-            action, ok = self._call_td(tensordict)
-        else:
-            action, ok = self._call_named(tensordict)
+        action, ok = self.actions(tensordict)
         tensordict.set(self.out_key, action)
         tensordict.set(self.ok_key, ok)
         return tensordict
+
+    def actions(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
+        """The controller's normalised actions ``f32[*B, A]`` and ``ok bool[*B, 1]`` for the batch, without
+        writing them anywhere (``tensordict`` is only read); failures are counted as in :meth:`forward`."""
+        return self._call_td(tensordict) if self.td_in_out else self._call_named(tensordict)
 
     def _call_td(self, tensordict: TensorDictBase):
         batch = tensordict.batch_size
