@@ -221,3 +221,27 @@ def test_batched_envs_draw_the_mix_per_env_and_route_every_step_once():
     assert llm[:]["from_controller"].all() and not rl[:]["from_controller"].any()
     # Episodes are stored whole: each env's steps keep their own trajectory's achieved goals.
     assert int(store.count) == len(llm) + len(rl)
+
+
+def test_the_collectors_policy_matches_a_td_sequential_and_loads_its_state():
+    """PolicyThenMixer computes what TensorDictSequential(policy, mixer) does, with the same state-dict keys
+    (collector checkpoints written before it still load), and the controller leaves the batch unchanged."""
+    from tensordict.nn import TensorDictSequential
+
+    collector, _, _, _, env = build(0.5)
+    seq = TensorDictSequential(*collector.policy.module)
+    assert list(seq.state_dict()) == list(collector.policy.state_dict())
+    collector.policy.load_state_dict(seq.state_dict())
+    assert collector.policy.in_keys == seq.in_keys and collector.policy.out_keys == seq.out_keys
+    td = env.rollout(5).reshape(-1).exclude("next", "action")
+    with set_exploration_type(ExplorationType.RANDOM):
+        frames = collector.selector.frames.clone()
+        torch.manual_seed(3)
+        want = seq(td.clone())
+        collector.selector.frames.copy_(frames)
+        torch.manual_seed(3)
+        got = collector.policy(td.clone())
+    assert (got == want).all() and got["from_controller"].any() and not got["from_controller"].all()
+    before = td.clone()
+    action, ok = collector.controller.actions(td)
+    assert action.shape == (5, 3) and ok.all() and (td == before).all() and set(td.keys()) == set(before.keys())
