@@ -57,10 +57,15 @@ def ours(steps: int, extra: list[str]) -> dict:
 
 
 def sb3(steps: int, extra: list[str]) -> float:
+    """SB3's TD3+HER; ``extra`` = ``[threads]``: torch threads (ours train with ``--threads 1`` unless told)."""
     import gymnasium as gym
     import numpy as np
     import panda_gym  # noqa: F401
+    import torch
     from stable_baselines3 import TD3, HerReplayBuffer
+
+    if extra:
+        torch.set_num_threads(int(extra[0]))
     from stable_baselines3.common.noise import NormalActionNoise
 
     env = gym.make("PandaReach-v3")
@@ -261,6 +266,9 @@ def main(argv=None) -> None:
     p.add_argument("--collector", action="store_true", help="also time collection alone")
     p.add_argument("--rounds", type=int, default=3,
                    help="collection alone: alternating rounds of --steps steps each (paired medians over rounds)")
+    p.add_argument("--sb3-threads", type=int, nargs="+", default=[1], metavar="N",
+                   help="torch threads of SB3's runs, one SB3 entry per value (default 1, as ours: rlingua train "
+                        "--threads 1); the first is 'sb3', the others 'sb3_threadsN'")
     p.add_argument("--child", default=None, help=argparse.SUPPRESS)
     p.add_argument("extra", nargs=argparse.REMAINDER, help="after '--': more train_rlingua.py arguments for ours")
     args = p.parse_args(argv)
@@ -271,12 +279,13 @@ def main(argv=None) -> None:
         print(json.dumps(child(args.steps, extra)))
         return
     variants = dict(v.split("=", 1) for v in args.variant) if args.variant else {"ours": " ".join(extra)}
-    results = {name: [] for name in [*variants, "sb3"]}
+    sb3_runs = {("sb3" if i == 0 else f"sb3_threads{n}"): [str(n)] for i, n in enumerate(args.sb3_threads)}
+    results = {name: [] for name in [*variants, *sb3_runs]}
     compile_s = {name: [] for name in variants}
     load_before = os.getloadavg()
     for _ in range(args.repeats):
         for name in results:
-            which, run_args = ("sb3", []) if name == "sb3" else ("ours", variants[name].split())
+            which, run_args = ("sb3", sb3_runs[name]) if name in sb3_runs else ("ours", variants[name].split())
             out = in_subprocess(which, args.steps, run_args)
             rate = out["steps_per_s"] if isinstance(out, dict) else out
             results[name].append(rate)
@@ -284,8 +293,10 @@ def main(argv=None) -> None:
                 compile_s[name].append(out["compile_s"])
             print(f"{name}: {rate:.1f} steps/s", flush=True)
     report = {f"{name}_steps_per_s": statistics.median(v) for name, v in results.items()}
+    report["sb3_threads"] = args.sb3_threads
     for name in variants:
-        report[f"{name}_vs_sb3"] = report[f"{name}_steps_per_s"] / report["sb3_steps_per_s"]
+        for base in sb3_runs:
+            report[f"{name}_vs_{base}"] = report[f"{name}_steps_per_s"] / report[f"{base}_steps_per_s"]
         if any(compile_s[name]):
             rates = [args.steps / (args.steps / r - c) for r, c in zip(results[name], compile_s[name])]
             report[f"{name}_compile_s"] = statistics.median(compile_s[name])
