@@ -44,6 +44,7 @@ def test_run_metrics_on_a_synthetic_run(tmp_path):
     assert m["final_success"] == 0.93 and m["best_success"] == 0.95 and m["budget"] == 700
     assert m["last5_mean"] == pytest.approx((0.82 + 0.6 + 0.91 + 0.95 + 0.93) / 5)
     assert m["steps_to_0.8"] == 300 and m["steps_to_0.9"] == 500 and m["last_step"] == 700
+    assert m["min_after_0.8"] == 0.6  # the dip after first touching 0.8
     assert m["heldout_success"] == 0.88 and m["actor"] == "average"  # the averaged actor's, as the curve's
     assert m["heldout_live_success"] == 0.7 and m["live_last5_mean"] == 0.0  # and the live actor's beside it
     assert m["steps_per_s"] == 12.5 and m["cpu"] == "Some CPU" and m["finished"] is True

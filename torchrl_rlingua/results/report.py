@@ -39,7 +39,7 @@ LIVE_ACTOR = " (live actor)"
 AVERAGED_ACTOR = " (averaged actor)"
 STOPPED = " (stopped)"
 COLUMNS = ["experiment", "task", "method", "seed", "budget", "final_success", "last5_mean", "best_success",
-           "steps_to_0.8", "steps_to_0.9", "heldout_success", "heldout_live_success", "live_last5_mean",
+           "steps_to_0.8", "steps_to_0.9", "min_after_0.8", "heldout_success", "heldout_live_success", "live_last5_mean",
            "controller_success", "above_controller_from",
            "steps_per_s", "training_steps_per_s", "cpu",
            "last_step", "finished", "actor"]
@@ -48,6 +48,7 @@ COLUMN_DOCS = {
     "budget": "the run's total_steps", "final_success": "the last eval (50 or 20 deterministic episodes)",
     "last5_mean": f"mean of the last {HELD_EVALS} evals", "best_success": "the best eval",
     "steps_to_0.8": "env steps of the first eval >= 0.8 (empty: never)", "steps_to_0.9": "the same for 0.9",
+    "min_after_0.8": "the lowest eval from the first eval >= 0.8 on (a late collapse; empty: never 0.8)",
     "heldout_success": "held-out success of the final weights (heldout.json; empty: not measured)",
     "heldout_live_success": "the same for the live actor (differs from heldout_success on --eval-average runs, "
                             "whose columns describe the averaged actor)",

@@ -141,11 +141,13 @@ def stays_above(steps: list[int], values: list[float], level: float) -> Optional
 
 
 def curve_metrics(steps: list[int], values: list[float]) -> dict:
-    """final_success, last5_mean, best_success, steps_to_<t> for t in THRESHOLDS, last_step."""
+    """final_success, last5_mean, best_success, steps_to_<t> for t in THRESHOLDS, min_after_0.8, last_step."""
     out = {"final_success": values[-1], "last5_mean": statistics.mean(values[-HELD_EVALS:]),
            "best_success": max(values), "last_step": steps[-1]}
     for level in THRESHOLDS:
         out[f"steps_to_{level}"] = steps_to(steps, values, level)
+    reached = next((i for i, v in enumerate(values) if v >= 0.8), None)
+    out["min_after_0.8"] = min(values[reached:]) if reached is not None else None  # a late collapse shows here
     return out
 
 
@@ -172,6 +174,6 @@ def run_metrics(record: RunRecord) -> dict:
                actor="" if record.method == "controller" else ("average" if record.averaged else "live"))
     if record.method == "controller":
         out["controller_success"] = values[-1]
-        for key in ("last5_mean", "best_success", *(f"steps_to_{t}" for t in THRESHOLDS)):
+        for key in ("last5_mean", "best_success", *(f"steps_to_{t}" for t in THRESHOLDS), "min_after_0.8"):
             out[key] = None
     return out
