@@ -17,3 +17,7 @@ def __getattr__(name):
     value = getattr(import_module(_EXPORTS[name], __name__), name)
     globals()[name] = value
     return value
+
+
+def __dir__():
+    return sorted({*globals(), *_EXPORTS})
