@@ -99,8 +99,8 @@ def test_same_losses_and_gradients_as_the_eager_loss_inductor(env):
 
 @pytest.mark.parametrize("options", [
     dict(critic_uses_controller_data=True, lambda_label=0.5, normalize_q=True, action_weights=[1.0, 2.0, 0.5]),
-    dict(q_filter=True, lambda_im=2.0, lambda_label=1.5, imitate_successes=True),
-], ids=["controller-data-labels-normalised", "q-filter-labels-successes"])
+    dict(q_filter=True, lambda_im=2.0, lambda_label=1.5, imitate_successes=True, q_target_range=(-0.5, 0.0)),
+], ids=["controller-data-labels-normalised", "q-filter-labels-successes-bounded-targets"])
 def test_same_losses_and_gradients_with_every_loss_option(env, options):
     loss = make_loss(env, **options)
     compiled = CompiledTD3Update(loss, warmup=0, **FAST)

@@ -317,3 +317,45 @@ def test_imports_after_a_td3loss_was_built():
         "assert TD3BCLoss.out_keys[-1] == 'loss_imitation'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_q_target_range_clamps_the_critics_targets_and_refuses_other_estimators(nets):
+    """A target critic that overestimates (Q = 50 where the returns are at most 1) gives targets of 50 and a
+    huge critic loss unbounded; with q_target_range (0, 1) the targets are clamped to 1 and the loss follows."""
+    from torchrl.objectives import ValueEstimators
+
+    env, actor, critic = nets
+    td = fake_batch()
+    td["next", "reward"] = torch.zeros(64, 1)
+    losses = {}
+    for bounds in (None, (0.0, 1.0)):
+        loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, q_target_range=bounds)
+        loss.make_value_estimator(gamma=0.96)
+        with torch.no_grad():
+            for key, value in loss.target_qvalue_network_params.items(True, True):
+                value.zero_()
+                if key[-1] == "bias":
+                    value.fill_(50.0)  # the last layer's bias is the critic's output: Q = 50 everywhere
+        value_loss, meta = loss.value_loss(td)
+        losses[bounds] = (value_loss.item(), meta["target_value"])
+    unbounded, clamped = losses[None], losses[(0.0, 1.0)]
+    torch.testing.assert_close(unbounded[1], torch.full_like(unbounded[1], 0.96 * 50.0))
+    torch.testing.assert_close(clamped[1], torch.ones_like(clamped[1]))
+    assert clamped[0] < unbounded[0] / 100
+    with pytest.raises(ValueError, match="low < high"):
+        TD3BCLoss(actor, critic, action_spec=env.action_spec, q_target_range=(1.0, 0.0))
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, q_target_range=(0.0, 1.0))
+    with pytest.raises(ValueError, match="needs TD\\(0\\) targets"):
+        loss.make_value_estimator(ValueEstimators.TDLambda, gamma=0.9, lmbda=0.95)
+
+
+def test_the_trainer_builds_the_bounded_targets_from_its_config(nets):
+    from torchrl_rlingua.objectives.td3_bc import BoundedTD0Estimator
+    from torchrl_rlingua.train import TrainConfig
+    from torchrl_rlingua.train.builders import make_loss
+
+    env, actor, critic = nets
+    loss, _ = make_loss(TrainConfig(q_target_range=[-25.0, 0.0], gamma=0.96), actor, critic, env)
+    assert isinstance(loss.value_estimator, BoundedTD0Estimator) and loss.value_estimator.target_range == (-25.0, 0.0)
+    loss, _ = make_loss(TrainConfig(), actor, critic, env)
+    assert not isinstance(loss.value_estimator, BoundedTD0Estimator)

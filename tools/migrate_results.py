@@ -49,7 +49,7 @@ IGNORED = ("out", "resume", "stop_after", "stop_at", "progress", "threads")
 #: script's behaviour (its networks were always SB3's 400-300, its logs always CSV, ...).
 ABSENT_MEANS = {"method": "rlingua", "controller_variant": None, "p_min": 0.0, "warmup_steps": 0,
                 "mix_episodes": False, "lambda_label": 0.0, "critic_uses_controller_data": False, "q_filter": False, "q_filter_below": 0.0,
-                "normalize_q": False, "action_weights": None, "obs_norm": False, "hidden": [400, 300],
+                "normalize_q": False, "action_weights": None, "q_target_range": None, "obs_norm": False, "hidden": [400, 300],
                 "actor_hidden": None, "precision": "fp32", "eval_average": None, "logger": "csv",
                 "checkpoint_interval": 10_000, "imitate_successes": False, "schedule": "fixed",
                 "trust_margin": 0.1, "trust_step": 1.0, "trust_floor": 0.0, "device": "cpu", "buffers_on_device": False, "backend": "direct", "collectors": 1, "async_collection": False,

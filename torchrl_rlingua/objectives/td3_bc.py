@@ -7,6 +7,7 @@ import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.utils import NestedKey
 from torchrl.objectives import TD3Loss
+from torchrl.objectives.value import TD0Estimator
 
 from .imitation import RELABELLED, action_mse, both, imitation_mse, original_goal_mask
 
@@ -16,6 +17,17 @@ def _declared_out_keys(cls) -> list:
     list as ``_out_keys``) when the first instance is built, so read whichever is there."""
     keys = cls.__dict__.get("out_keys")
     return list(cls._out_keys if keys is None or isinstance(keys, property) else keys)
+
+
+class BoundedTD0Estimator(TD0Estimator):
+    """TD(0) targets clamped to ``target_range`` ``(low, high)``: the range of returns the rewards allow, as
+    HER's ``clip_return`` (Andrychowicz et al. 2017). A critic whose targets bootstrap from its own
+    overestimates cannot climb past it."""
+
+    target_range: tuple[float, float]
+
+    def value_estimate(self, tensordict, *args, **kwargs):
+        return super().value_estimate(tensordict, *args, **kwargs).clamp(*self.target_range)
 
 
 class TD3BCLoss(TD3Loss):
@@ -70,6 +82,10 @@ class TD3BCLoss(TD3Loss):
             (``tensor_keys.episode_success`` on the controller batch, written by the collector's
             router with ``outcome_key``): an imperfect controller's failures (a cube knocked off the
             table) are left to the critic instead of being copied. Not in the paper.
+        q_target_range: ``(low, high)``: clamp the critics' TD(0) targets to it (see
+            :class:`BoundedTD0Estimator`), e.g. ``(0, 1)`` where the only reward is 1 at the success
+            that ends the episode, ``(-1 / (1 - gamma), 0)`` for rewards of -1 per step until
+            success. None: unbounded (the paper, TD3). Not in the paper.
 
     Keys (``set_keys``): TD3Loss's, plus ``controller="controller"`` (the nested batch),
     ``controller_action="action"`` (the controller's action inside it) and
@@ -94,7 +110,13 @@ class TD3BCLoss(TD3Loss):
     def __init__(self, actor_network, qvalue_network, *, action_spec=None, lambda_im: float = 1.0,
                  critic_uses_controller_data: bool = False, q_filter: bool = False, lambda_label: float = 0.0,
                  normalize_q: bool = False, action_weights=None, imitate_successes: bool = False,
-                 loss_function: str = "l2", **td3_kwargs):
+                 q_target_range=None, loss_function: str = "l2", **td3_kwargs):
+        if q_target_range is not None:
+            low, high = (float(v) for v in q_target_range)
+            if not low < high:
+                raise ValueError(f"q_target_range must be (low, high) with low < high, got {q_target_range}")
+            q_target_range = (low, high)
+        self.q_target_range = q_target_range  # before TD3Loss builds its value estimator
         super().__init__(actor_network, qvalue_network, action_spec=action_spec,
                          loss_function=loss_function, **td3_kwargs)
         if lambda_im < 0 or lambda_label < 0:
@@ -107,6 +129,16 @@ class TD3BCLoss(TD3Loss):
         self.q_filter = q_filter
         self.normalize_q = normalize_q
         self.imitate_successes = imitate_successes
+
+    def make_value_estimator(self, value_type=None, **hyperparams):
+        out = super().make_value_estimator(value_type, **hyperparams)
+        estimator = self.__dict__.get("_value_estimator") or self._modules.get("_value_estimator")
+        if self.q_target_range is not None and estimator is not None:
+            if type(estimator) not in (TD0Estimator, BoundedTD0Estimator):
+                raise ValueError(f"q_target_range needs TD(0) targets, not {type(estimator).__name__}")
+            estimator.__class__ = BoundedTD0Estimator  # the very estimator TD3Loss built, targets clamped
+            estimator.target_range = self.q_target_range
+        return out
 
     def _check_action_weights(self, action_weights) -> torch.Tensor | None:
         if action_weights is None:

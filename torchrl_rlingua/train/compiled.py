@@ -92,14 +92,14 @@ class CompiledTD3Update:
 
     Supported: everything the training CLI configures (``critic_uses_controller_data``,
     ``q_filter``, ``normalize_q``, ``lambda_label``, ``action_weights``, ``imitate_successes``,
-    HER flags, bf16 autocast inside the networks, a shared
+    ``q_target_range``, HER flags, bf16 autocast inside the networks, a shared
     :class:`~torchrl_rlingua.models.InputNormalizer`). A batch the
     functions do not cover (prioritised-replay weights, a loss mask, ``steps_to_next_obs``) goes
     to the loss's own eager methods; ``fallbacks`` counts those calls. Read at every call: the
     parameters, ``lambda_im`` and ``lambda_label`` (as tensors: the ``trust`` schedule's changes,
     down to 0, recompile nothing), ``critic_uses_controller_data``, ``imitate_successes``, gamma
     and the action bounds; read once, here: the keys,
-    ``q_filter``, ``normalize_q``, ``policy_noise``, ``noise_clip`` and ``loss_function``.
+    ``q_filter``, ``normalize_q``, ``q_target_range``, ``policy_noise``, ``noise_clip`` and ``loss_function``.
     ``state_action_value_actor`` holds the first critic's values only (as the loss's fused path).
 
     TorchDynamo caches compiled code per function, at most ``torch._dynamo.config.recompile_limit``
@@ -143,7 +143,7 @@ class CompiledTD3Update:
         actor, critic = loss.actor_network.module, loss.qvalue_network.module
         self._value = _Warm(functools.partial(
             _value_loss, actor, critic, self._critic_in.index(keys.action), loss.num_qvalue_nets, float(loss.policy_noise),
-            float(loss.noise_clip), loss.loss_function), warmup, **options)
+            float(loss.noise_clip), loss.loss_function, getattr(loss, "q_target_range", None)), warmup, **options)
         self._actor = _Warm(functools.partial(
             _actor_loss, actor, critic, self._critic_in.index(keys.action), bool(loss.q_filter), bool(loss.normalize_q)),
             warmup, **options)
@@ -235,7 +235,7 @@ def _with_action(inputs: tuple, position: int, action: torch.Tensor) -> list:
 
 
 def _value_loss(actor, critic, action_at: int, n_critics: int, policy_noise: float, noise_clip: float,
-                loss_function: str, critic_params, target_actor, target_critic,
+                loss_function: str, target_range, critic_params, target_actor, target_critic,
                 critic_inputs: tuple, next_obs: tuple, noise, reward, terminated, gamma, min_action, max_action):
     """TD3's clipped double-Q loss (``TD3Loss.value_loss`` with TD(0) targets), on plain tensors."""
     noise = (noise * policy_noise).clamp(-noise_clip, noise_clip)
@@ -246,6 +246,8 @@ def _value_loss(actor, critic, action_at: int, n_critics: int, policy_noise: flo
                               for i in range(n_critics)]).squeeze(-1)
         next_value = next_q.min(0)[0].unsqueeze(-1)
         target = (reward + gamma * (~terminated).int() * next_value).squeeze(-1)
+        if target_range is not None:
+            target = target.clamp(*target_range)
     current = torch.stack([_call(critic, {k: v[i] for k, v in critic_params.items()}, critic_inputs)
                            for i in range(n_critics)]).squeeze(-1)
     return distance_loss(current, target.expand_as(current), loss_function=loss_function).sum(0).mean()

@@ -66,6 +66,8 @@ class TrainConfig:
     """Divide the actor's −Q term by mean |Q| (TD3+BC-style scaling; not in the paper)."""
     action_weights: Optional[list[float]] = None
     """Weight of each action dimension in the imitation and label terms, e.g. ``1 1 1 100`` (default: all 1)."""
+    q_target_range: Optional[list[float]] = None
+    """Clamp the critics' TD targets to ``LO HI``, the returns the rewards allow (HER's clip_return): ``0 1`` on the RLBench-like tasks (reward 1 at the success that ends the episode); none: unbounded (the paper)."""
     imitate_successes: bool = False
     """Imitate only the controller's steps of episodes that were solved, leaving its failures to the critic (not in the paper)."""
     schedule: Literal["fixed", "trust"] = "fixed"
@@ -311,6 +313,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     if cfg.actor_hidden is not None:
         _check(all(h >= 1 for h in cfg.actor_hidden) and len(cfg.actor_hidden) > 0, "actor_hidden",
                "positive layer sizes", cfg.actor_hidden)
+    if cfg.q_target_range is not None:
+        _check(len(cfg.q_target_range) == 2 and cfg.q_target_range[0] < cfg.q_target_range[1], "q_target_range",
+               "two values LO HI with LO < HI", cfg.q_target_range)
     if cfg.action_weights is not None:
         _check(all(w >= 0 for w in cfg.action_weights), "action_weights", "non-negative", cfg.action_weights)
     if cfg.eval_average is not None:
