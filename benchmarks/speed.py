@@ -63,10 +63,10 @@ def sb3(steps: int, extra: list[str]) -> float:
     import panda_gym  # noqa: F401
     import torch
     from stable_baselines3 import TD3, HerReplayBuffer
+    from stable_baselines3.common.noise import NormalActionNoise
 
     if extra:
         torch.set_num_threads(int(extra[0]))
-    from stable_baselines3.common.noise import NormalActionNoise
 
     env = gym.make("PandaReach-v3")
     model = TD3("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,

@@ -132,7 +132,7 @@ class TD3BCLoss(TD3Loss):
 
     def make_value_estimator(self, value_type=None, **hyperparams):
         out = super().make_value_estimator(value_type, **hyperparams)
-        estimator = self.__dict__.get("_value_estimator") or self._modules.get("_value_estimator")
+        estimator = getattr(self, "_value_estimator", None)
         if self.q_target_range is not None and estimator is not None:
             if type(estimator) not in (TD0Estimator, BoundedTD0Estimator):
                 raise ValueError(f"q_target_range needs TD(0) targets, not {type(estimator).__name__}")

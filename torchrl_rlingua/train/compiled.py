@@ -143,7 +143,7 @@ class CompiledTD3Update:
         actor, critic = loss.actor_network.module, loss.qvalue_network.module
         self._value = _Warm(functools.partial(
             _value_loss, actor, critic, self._critic_in.index(keys.action), loss.num_qvalue_nets, float(loss.policy_noise),
-            float(loss.noise_clip), loss.loss_function, getattr(loss, "q_target_range", None)), warmup, **options)
+            float(loss.noise_clip), loss.loss_function, loss.q_target_range), warmup, **options)
         self._actor = _Warm(functools.partial(
             _actor_loss, actor, critic, self._critic_in.index(keys.action), bool(loss.q_filter), bool(loss.normalize_q)),
             warmup, **options)
