@@ -50,6 +50,20 @@ def test_run_metrics_on_a_synthetic_run(tmp_path):
     assert m["steps_per_s"] == 12.5 and m["cpu"] == "Some CPU" and m["finished"] is True
 
 
+def test_a_run_whose_live_actor_did_better_hands_it_over_and_reports_its_figures(tmp_path):
+    exp_path = write_experiment(tmp_path, "e", methods=["rlingua"], seeds=[0], budget=600)
+    average, live = [0.1, 0.2, 0.2, 0.3, 0.2, 0.3], [0.0, 0.1, 0.6, 0.9, 0.5, 0.8]
+    run = write_run(tmp_path, "PandaReach", "e", "rlingua-s0", average, live=live)
+    (run / "heldout.json").write_text(json.dumps({"step": 600, "heldout": {"live": {"success": 0.83},
+                                                                           "average": {"success": 0.27}}}))
+    record, = experiment_runs(load_experiment(exp_path), tmp_path / "benchmarks" / "results")
+    m = run_metrics(record)
+    assert record.deployed == m["actor"] == "live"
+    assert m["heldout_success"] == 0.83 and m["final_success"] == 0.8 and m["best_success"] == 0.9
+    assert m["last5_mean"] == pytest.approx(sum(live[-5:]) / 5) == m["live_last5_mean"]
+    assert m["steps_to_0.8"] == 400
+
+
 def test_summary_csv_has_the_columns_and_a_row_per_run(tmp_path):
     write_experiment(tmp_path, "a", seeds=[0, 1])
     for seed in (0, 1):

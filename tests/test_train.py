@@ -211,7 +211,7 @@ def test_hidden_sizes_reach_the_networks_and_the_diagnostics(tmp_path):
     assert widths(make_networks(run.config, run.make_env()).critic) == [64, 32, 1]
 
 
-def test_eval_average_is_evaluated_beside_the_live_actor_and_resumed(tmp_path):
+def test_eval_average_is_evaluated_beside_the_live_actor_and_resumed(tmp_path, capsys):
     from tensordict import TensorDict
     from torchrl.checkpoint import Checkpoint
     from torchrl_rlingua.averaging import WeightAverage
@@ -240,6 +240,36 @@ def test_eval_average_is_evaluated_beside_the_live_actor_and_resumed(tmp_path):
     with open(tmp_path / "eval.csv") as f:
         header, *rows = [line.strip().split(",") for line in f]
     assert "success_online" in header and len(rows) == 4  # step 0, 100, 200, 300
+    from torchrl_rlingua.train import load_run
+    from torchrl_rlingua.train.evaluator import deployed_weights
+
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["deployed"] == deployed_weights(load_run(tmp_path).evals) == load_run(tmp_path).deployed
+    # `rlingua eval` plays every weight set and says which one the run hands over.
+    from torchrl_rlingua.cli import main as cli
+
+    assert cli(["eval", str(tmp_path), "--episodes", "2"]) == 0
+    heldout = json.loads((tmp_path / "heldout.json").read_text())
+    assert set(heldout["heldout"]) == {"live", "target", "average"} and heldout["deployed"] == summary["deployed"]
+    assert f"{summary['deployed']} (deployed)" in capsys.readouterr().out
+
+
+def test_the_deployed_weights_are_the_better_of_the_last_five_evals():
+    from torchrl_rlingua.train.evaluator import deployed_weights
+
+    def evals(average, live):
+        return [{"step": 100 * i, "success": a, "success_online": l} for i, (a, l) in enumerate(zip(average, live))]
+
+    assert deployed_weights(evals([0.2] * 6, [0.3] * 6)) == "live"
+    assert deployed_weights(evals([0.3] * 6, [0.3] * 6)) == "average"  # a tie keeps the average
+    # Only the last five count: the live actor's early lead and late collapse give the average.
+    assert deployed_weights(evals([0.0, 0.5, 0.5, 0.5, 0.5, 0.5], [1.0, 0.4, 0.4, 0.4, 0.4, 0.4])) == "average"
+    assert deployed_weights(evals([0.9, 0.1], [0.0, 0.5]), window=1) == "live"
+    # eval.csv's strings; a run without the average hands over its live actor.
+    assert deployed_weights([{"success": "0.1", "success_online": "0.4"}]) == "live"
+    assert deployed_weights([{"success": 0.9, "success_online": ""}]) == "live"
+    with pytest.raises(ValueError, match="window"):
+        deployed_weights([], window=0)
 
 
 def test_on_the_cpu_device_every_part_is_where_the_config_says(tmp_path):

@@ -119,6 +119,7 @@ def cmd_eval(args) -> int:
     result = {"run": str(run.path), "step": int(run.evals[-1]["step"]) if run.evals else None}
     if args.episodes > 0:
         result["heldout"] = heldout_success(run, args.episodes)
+        result["deployed"] = run.deployed
         path = run.path / "heldout.json"
         earlier = []
         if path.exists():  # a run measured again at a later step keeps its earlier figures
@@ -128,7 +129,8 @@ def cmd_eval(args) -> int:
                 earlier.append({"step": old.get("step"), "heldout": old["heldout"]})
         path.write_text(json.dumps({**result, **({"earlier": earlier} if earlier else {})}, indent=2))
         for name, r in result["heldout"].items():
-            print(f"{name:8s} {r['success']:.3f} ± {r['stderr']:.3f} over {r['episodes']} held-out episodes "
+            mark = " (deployed)" if name == result["deployed"] else ""
+            print(f"{name + mark:19s} {r['success']:.3f} ± {r['stderr']:.3f} over {r['episodes']} held-out episodes "
                   f"(final step {r['success_final']:.3f}, ever {r['success_ever']:.3f})")
     if args.against_controller:
         from .train.deviation import action_dim_names, format_deviations, policy_against_controller
@@ -248,9 +250,11 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--episodes", type=int, default=200, help="held-out episodes per weight set (0: none)")
     ev.add_argument("--video", metavar="FILE", help="write a video of a few episodes (.gif, or .mp4 with imageio)")
     ev.add_argument("--video-episodes", type=int, default=3)
-    ev.add_argument("--weights", choices=("live", "target", "average"), help="actor of the video (default: average "
-                                                                             "when the run has one, else live) and of "
-                                                                             "--against-controller (default: every set)")
+    ev.add_argument("--weights", choices=("live", "target", "average"), help="actor of the video (default: the one the "
+                                                                             "run hands over: the average or the live "
+                                                                             "actor, whichever did better over its last "
+                                                                             "five evals) and of --against-controller "
+                                                                             "(default: every set)")
     ev.add_argument("--against-controller", type=int, nargs="?", const=20, default=0, metavar="N",
                     help="also play N held-out episodes (default 20) and print, per action dimension, how far the "
                          "actor's actions are from the controller's at the states it visits (against_controller.json)")

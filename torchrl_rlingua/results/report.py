@@ -50,9 +50,10 @@ COLUMN_DOCS = {
     "steps_to_0.8": "env steps of the first eval >= 0.8 (empty: never)", "steps_to_0.9": "the same for 0.9",
     "min_after_0.8": "the lowest eval from the first eval >= 0.8 on (a late collapse; empty: never 0.8)",
     "heldout_success": "held-out success of the final weights (heldout.json; empty: not measured)",
-    "heldout_live_success": "the same for the live actor (differs from heldout_success on --eval-average runs, "
-                            "whose columns describe the averaged actor)",
-    "live_last5_mean": "on --eval-average runs, the live actor's mean of the last evals (the same episodes)",
+    "heldout_live_success": "the same for the live actor (differs from heldout_success on --eval-average runs "
+                            "that hand over the averaged actor)",
+    "live_last5_mean": "on --eval-average runs, the live actor's mean of the last evals (the same episodes; "
+                       "equal to last5_mean where the run hands over the live actor)",
     "controller_success": "the run's controller alone: measured by the trainer at the start of the run, else "
                           "the controller runs of this experiment, a compared one or the most recent one on the task "
                           "with the same controller (the same seed where there is one)",
@@ -62,8 +63,11 @@ COLUMN_DOCS = {
     "training_steps_per_s": "the same without the time spent evaluating (empty: not recorded)",
     "cpu": "the CPU it ran on (run.json; empty: not recorded)",
     "last_step": "env steps of the last eval (below budget: a stopped run)",
-    "finished": "whether the run reached its budget", "actor": "the actor the success columns describe: average "
-                                                               "(--eval-average) or live"}
+    "finished": "whether the run reached its budget", "actor": "the weights the run hands over, which the success "
+                                                               "columns describe: on --eval-average runs the average "
+                                                               "or the live actor, whichever has the higher mean over "
+                                                               "the last five evals (chosen on training evals only), "
+                                                               "else live"}
 
 
 @dataclass

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Optional
 
 from ..train import load_run
+from ..train.evaluator import deployed_weights
 from .experiments import RUN_NAME, Experiment
 
 HELD_EVALS = 5  # evals averaged for last5_mean
@@ -63,7 +64,14 @@ class RunRecord:
         """An --eval-average run: ``success`` is the averaged actor's, ``success_online`` the live one's."""
         return bool(self.evals) and LIVE in self.evals[0] and self.evals[0][LIVE] not in ("", None)
 
-    def curve(self, column: str = "success") -> tuple[list[int], list[float]]:
+    @property
+    def deployed(self) -> str:
+        """The weight set the run hands over: ``"average"`` or ``"live"`` (:func:`~torchrl_rlingua.train.evaluator.deployed_weights`)."""
+        return deployed_weights(self.evals) if self.averaged else "live"
+
+    def curve(self, column: Optional[str] = None) -> tuple[list[int], list[float]]:
+        """``(steps, success)`` of ``column`` (default: the deployed weights' curve)."""
+        column = column or (LIVE if self.deployed == "live" and self.averaged else "success")
         return [int(float(e["step"])) for e in self.evals], [float(e[column]) for e in self.evals]
 
 
@@ -152,12 +160,12 @@ def curve_metrics(steps: list[int], values: list[float]) -> dict:
 
 
 def heldout_success(record: RunRecord, weights: Optional[str] = None) -> Optional[float]:
-    """Held-out success of ``weights`` (default: the actor whose evals the curve reports, the averaged
-    actor of an --eval-average run, else the live one); None: not measured."""
+    """Held-out success of ``weights`` (default: the deployed weights, :attr:`RunRecord.deployed`, whose
+    evals the curve reports); None: not measured."""
     if not record.heldout:
         return None
     sets = record.heldout.get("heldout", {})
-    weights = weights or ("average" if record.averaged else "live")
+    weights = weights or record.deployed
     return sets[weights]["success"] if weights in sets else None
 
 
@@ -171,7 +179,7 @@ def run_metrics(record: RunRecord) -> dict:
                steps_per_s=(record.summary or {}).get("steps_per_second") if record.method != "controller" else None,
                training_steps_per_s=(record.summary or {}).get("training_steps_per_second"),
                cpu=record.meta.get("cpu"), finished=record.finished,
-               actor="" if record.method == "controller" else ("average" if record.averaged else "live"))
+               actor="" if record.method == "controller" else record.deployed)
     if record.method == "controller":
         out["controller_success"] = values[-1]
         for key in ("last5_mean", "best_success", *(f"steps_to_{t}" for t in THRESHOLDS), "min_after_0.8"):

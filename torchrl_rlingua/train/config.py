@@ -137,7 +137,7 @@ class TrainConfig:
     eval_episodes: int = 50
     """Deterministic episodes per evaluation (the controller never acts there)."""
     eval_average: Optional[float] = None
-    """Evaluate an exponential moving average of the actor's weights (this rate per actor update, e.g. 0.001) beside the live actor."""
+    """Evaluate an exponential moving average of the actor's weights (this rate per actor update, e.g. 0.001) beside the live actor, on the same episodes; the run hands over whichever of the two did better over its last five evals (summary.json's ``deployed``)."""
 
     # -- the run -----------------------------------------------------------------------------------
     out: Optional[str] = None

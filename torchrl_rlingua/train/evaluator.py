@@ -12,6 +12,34 @@ from ..evaluation import eval_round_seed, evaluate_policy
 INITIAL_EVAL_ROUND = 999_999
 #: Eval round of the controller-alone evaluation at the start of a run.
 CONTROLLER_EVAL_ROUND = 999_998
+#: Evaluations compared by :func:`deployed_weights`.
+DEPLOY_WINDOW = 5
+
+
+def deployed_weights(evals: list[dict], window: int = DEPLOY_WINDOW) -> str:
+    """The weight set a run hands over: ``"average"`` or ``"live"``, whichever has the higher mean
+    success over the last ``window`` training evaluations (the average on a tie; ``"live"`` for a run
+    without ``eval_average``).
+
+    The slow average stops late collapses with good controllers, but where the live actor leaves an
+    imperfect controller's solution the average lags at it (push_button with a controller 2.2 cm off:
+    live 0.83, average 0.27 on 200 held-out episodes). Both play the same episodes at every
+    evaluation, so the choice is made on training-time evidence only; held-out episodes
+    (``rlingua eval``) are never used for it.
+
+    Args:
+        evals: eval entries in step order (``progress.json``'s or ``eval.csv``'s rows; values may be
+            strings): ``success`` and, for averaged runs, ``success_online``.
+    """
+    if window < 1:
+        raise ValueError(f"window must be >= 1, got {window}")
+    pairs = [(float(e["success"]), float(e["success_online"])) for e in evals
+             if e.get("success_online") not in (None, "")]
+    if not pairs:
+        return "live"
+    recent = pairs[-window:]
+    average, live = (sum(values) / len(recent) for values in zip(*recent))
+    return "live" if live > average + 1e-9 else "average"
 
 
 class TrainingEvaluator:

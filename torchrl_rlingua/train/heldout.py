@@ -50,7 +50,7 @@ def record_video(run: Run, path: str | Path, *, episodes: int = 3, weights: Opti
     """Render ``episodes`` deterministic held-out episodes of the run's actor to ``path`` (``.gif`` or ``.mp4``).
 
     Frames come from the env's ``rgb_array`` render through TorchRL's ``VideoRecorder`` transform.
-    ``weights``: ``"live"``, ``"target"`` or ``"average"`` (default: the average when the run has one).
+    ``weights``: ``"live"``, ``"target"`` or ``"average"`` (default: the one the run hands over, :attr:`Run.deployed`).
     """
     from torchrl.record import VideoRecorder
 
@@ -59,7 +59,7 @@ def record_video(run: Run, path: str | Path, *, episodes: int = 3, weights: Opti
         raise ValueError(f"video file must end in .gif or .mp4, got {path.name}")
     env = run.make_env(pixels=True)
     actor, sets = run.load_actor(env)
-    name = weights or ("average" if "average" in sets else "live")
+    name = weights or run.deployed
     if name not in sets:
         raise ValueError(f"the run has no {name!r} weights; it has {list(sets)}")
     frames: list = []

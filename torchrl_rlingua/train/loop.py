@@ -17,7 +17,7 @@ from tqdm import tqdm
 from ..plotting import plot_learning_curve
 from . import builders as B
 from .config import ConfigError
-from .evaluator import CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator
+from .evaluator import CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator, deployed_weights
 from .interrupt import StopRequest
 from .learner import TD3Learner
 from .presets import ResolvedConfig
@@ -165,7 +165,8 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
                "eval_seconds": eval_seconds, "out": str(run.path),
                "controller_failures": collector.controller_failures, "routed_llm": collector.router.routed_llm,
                "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames,
-               "controller_success": progress.get("controller_success"), "q_filter": progress["q_filter"]}
+               "controller_success": progress.get("controller_success"), "q_filter": progress["q_filter"],
+               "deployed": deployed_weights(progress["evals"]) if average is not None else "live"}
     if learner.compiled is not None:
         summary["compile_seconds"] = learner.compiled.compile_seconds  # within steps_per_second's time
     run.write_summary(summary)

@@ -144,6 +144,13 @@ class Run:
     def finished(self) -> bool:
         return self.summary is not None
 
+    @property
+    def deployed(self) -> str:
+        """The weight set the run hands over (``"average"`` or ``"live"``; :func:`.evaluator.deployed_weights`)."""
+        from .evaluator import deployed_weights
+
+        return deployed_weights(self.evals) if self.config.eval_average else "live"
+
     def make_env(self, seed: Optional[int] = None, **kwargs):
         from .builders import make_env
 
