@@ -181,3 +181,28 @@ def test_docs_pages_show_the_presets_justifying_results_per_task_and_per_family(
     assert "| push_button | rlingua | 0 | yes | 1.00 | 0.88 | 1.00 | 200 | 200 |" in family
     assert "| close_jar | – | – | not run yet |" in family
     assert (tmp_path / "benchmarks" / "results" / "rlbench-rlbench-50k-label5-avg-actor512.png").exists()
+
+
+def test_held_out_failures_of_the_handed_over_weights_and_the_controller_are_tabled(tmp_path):
+    import json
+
+    write_experiment(tmp_path, "e", methods=["rlingua"], seeds=[0])
+    run = write_run(tmp_path, "PandaReach", "e", "rlingua-s0", [0.2, 0.3], live=[0.5, 0.6])  # hands over the live actor
+
+    def entry(success, off_table):
+        failed = round(200 * (1 - success))
+        return {"success": success, "episodes": 200,
+                "failures": {"episodes": 200, "failed": failed,
+                             "diagnostics": {"frac_off_table/object": off_table, "final_dist/object-target": 0.12,
+                                             "final_dist/gripper-object": 0.3}}}
+
+    (run / "heldout.json").write_text(json.dumps({"step": 200, "deployed": "live",
+                                                  "heldout": {"live": entry(0.6, 0.1), "average": entry(0.3, 0.4)},
+                                                  "controller": entry(0.35, 0.45)}))
+    write_report(tmp_path, figures=False)
+    text = (tmp_path / "benchmarks" / "results" / "PandaReach" / "e.md").read_text()
+    held = [line for line in text.splitlines() if line.startswith("| e/rlingua-s0 | 200 |")]
+    assert held == ["| e/rlingua-s0 | 200 | 0.600 | – | 0.300 | 0.350 | 200 |"]
+    failures = [line for line in text.splitlines() if line.startswith("| e/rlingua-s0 | ")][1:]
+    assert failures == ["| e/rlingua-s0 | live | 80 of 200 | off_table/object 0.10 | object-target 0.120 |",
+                        "| e/rlingua-s0 | controller | 130 of 200 | off_table/object 0.45 | object-target 0.120 |"]

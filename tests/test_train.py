@@ -251,7 +251,15 @@ def test_eval_average_is_evaluated_beside_the_live_actor_and_resumed(tmp_path, c
     assert cli(["eval", str(tmp_path), "--episodes", "2"]) == 0
     heldout = json.loads((tmp_path / "heldout.json").read_text())
     assert set(heldout["heldout"]) == {"live", "target", "average"} and heldout["deployed"] == summary["deployed"]
-    assert f"{summary['deployed']} (deployed)" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert f"{summary['deployed']} (deployed)" in out
+    # The controller played the same two held-out episodes, and every entry says how its failures failed.
+    assert heldout["controller"]["episodes"] == 2 and heldout["controller"]["success"] == 1.0  # Reach's solves it
+    for entry in [*heldout["heldout"].values(), heldout["controller"]]:
+        failures = entry["failures"]
+        assert failures["episodes"] == 2 and failures["failed"] == round(2 * (1 - entry["success"]))
+        assert bool(failures["diagnostics"]) == (failures["failed"] > 0)
+    assert "controller: 0 of 2 failed" in out
 
 
 def test_the_deployed_weights_are_the_better_of_the_last_five_evals():

@@ -105,7 +105,8 @@ def cmd_eval(args) -> int:
     import torch
 
     from .train import load_run
-    from .train.heldout import heldout_success, record_video
+    from .train.failures import format_failures
+    from .train.heldout import heldout_controller, heldout_success, record_video
 
     torch.set_num_threads(args.threads)
     try:
@@ -120,6 +121,8 @@ def cmd_eval(args) -> int:
     if args.episodes > 0:
         result["heldout"] = heldout_success(run, args.episodes)
         result["deployed"] = run.deployed
+        if args.controller and run.config.uses_controller:
+            result["controller"] = heldout_controller(run, args.episodes)
         path = run.path / "heldout.json"
         earlier = []
         if path.exists():  # a run measured again at a later step keeps its earlier figures
@@ -128,10 +131,13 @@ def cmd_eval(args) -> int:
             if "heldout" in old and old.get("step") != result["step"]:
                 earlier.append({"step": old.get("step"), "heldout": old["heldout"]})
         path.write_text(json.dumps({**result, **({"earlier": earlier} if earlier else {})}, indent=2))
-        for name, r in result["heldout"].items():
+        played = {**result["heldout"], **({"controller": result["controller"]} if "controller" in result else {})}
+        for name, r in played.items():
             mark = " (deployed)" if name == result["deployed"] else ""
             print(f"{name + mark:19s} {r['success']:.3f} ± {r['stderr']:.3f} over {r['episodes']} held-out episodes "
                   f"(final step {r['success_final']:.3f}, ever {r['success_ever']:.3f})")
+        for name, r in played.items():
+            print(format_failures(name, r["failures"]))
     if args.against_controller:
         from .train.deviation import action_dim_names, format_deviations, policy_against_controller
 
@@ -248,6 +254,9 @@ def build_parser() -> argparse.ArgumentParser:
                                      "and a video")
     ev.add_argument("run", help="a run folder (rlingua train's --out)")
     ev.add_argument("--episodes", type=int, default=200, help="held-out episodes per weight set (0: none)")
+    ev.add_argument("--no-controller", dest="controller", action="store_false",
+                    help="don't also play the run's controller alone on the held-out episodes (heldout.json's "
+                         "'controller'; runs trained without one never do)")
     ev.add_argument("--video", metavar="FILE", help="write a video of a few episodes (.gif, or .mp4 with imageio)")
     ev.add_argument("--video-episodes", type=int, default=3)
     ev.add_argument("--weights", choices=("live", "target", "average"), help="actor of the video (default: the one the "

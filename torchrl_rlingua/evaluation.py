@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable, Optional
 
 import numpy as np
 import torch
@@ -34,7 +35,8 @@ def eval_round_seed(run_seed: int, round_index: int) -> int:
 
 @torch.no_grad()
 def evaluate_policy(env, policy, episodes: int = 50, *, max_steps: int | None = None, seed: int | None = None,
-                    success_at: str | None = None) -> EvalResult:
+                    success_at: str | None = None,
+                    on_episode: Optional[Callable[[object, bool], None]] = None) -> EvalResult:
     """Run ``episodes`` deterministic episodes and measure how many solve the task.
 
     Args:
@@ -45,6 +47,8 @@ def evaluate_policy(env, policy, episodes: int = 50, *, max_steps: int | None = 
         seed: when given, the env is re-seeded first so evaluations are comparable across calls.
         success_at: ``"ever"`` (solved at any step) or ``"final"`` (at the last step); default: the
             env's task spec's, else ``"ever"``.
+        on_episode: called after each episode with its trajectory (a TensorDict ``[T]``, as
+            ``env.rollout`` returns it) and whether it was solved under ``success_at``.
     """
     if success_at is None:
         spec = getattr(env, "task_spec", None)
@@ -60,6 +64,8 @@ def evaluate_policy(env, policy, episodes: int = 50, *, max_steps: int | None = 
             success = traj.get(("next", "success")).reshape(traj.shape[-1], -1).any(-1)
             ever.append(bool(success.any()))
             final.append(bool(success[-1]))
+            if on_episode is not None:
+                on_episode(traj, final[-1] if success_at == "final" else ever[-1])
             returns.append(float(traj.get(("next", "reward")).sum()))
             lengths.append(traj.shape[-1])
     n = max(episodes, 1)

@@ -276,9 +276,32 @@ def heldout_rows(records: list[RunRecord]) -> list[str]:
         for entry in entries:
             sets = entry["heldout"]
             cells = [f"{sets[k]['success']:.3f}" if k in sets else "–" for k in ("live", "target", "average")]
+            controller = r.heldout.get("controller")
+            cells.append(f"{controller['success']:.3f}" if controller else "–")
             episodes = max(v.get("episodes", 0) for v in sets.values())
             rows.append(f"| {r.path.parent.name}/{r.path.name} | {entry.get('step')} | {' | '.join(cells)} "
                         f"| {episodes} |")
+    return rows
+
+
+def failure_rows(records: list[RunRecord]) -> list[str]:
+    """How the failed held-out episodes failed: the deployed weights and the controller on the same episodes
+    (the shares of the failed episodes, then the object's final distance to its goal)."""
+    rows = []
+    for r in records:
+        if not r.heldout:
+            continue
+        played = [(r.deployed, r.heldout["heldout"].get(r.deployed)), ("controller", r.heldout.get("controller"))]
+        for who, entry in played:
+            if not entry or "failures" not in entry:
+                continue
+            f = entry["failures"]
+            diag = f["diagnostics"]
+            shares = ", ".join(f"{k[5:]} {v:.2f}" for k, v in sorted(diag.items()) if k.startswith("frac_"))
+            distances = ", ".join(f"{k.split('/')[1]} {v:.3f}" for k, v in sorted(diag.items())
+                                  if k.startswith("final_dist/") and "gripper" not in k)
+            rows.append(f"| {r.path.parent.name}/{r.path.name} | {who} | {f['failed']} of {f['episodes']} "
+                        f"| {shares or '–'} | {distances or '–'} |")
     return rows
 
 
@@ -311,8 +334,15 @@ def markdown(title: str, exps: list[Experiment], task: str, series: list[Series]
         sources = sorted({r.heldout.get("source", "rlingua eval") for r in records if r.heldout})
         text += ["Held-out success of the checkpointed weights (`rlingua eval RUN --episodes 200`: eval rounds "
                  "1000, 1001, ... of the run's seed, 50 episodes each, which no training-time eval uses):", "",
-                 "| run | step | live | TD3 target | averaged | episodes |", "|---|---|---|---|---|---|", *held, "",
+                 "| run | step | live | TD3 target | averaged | controller alone | episodes |",
+                 "|---|---|---|---|---|---|---|", *held, "",
                  "Source: " + "; ".join(sources), ""]
+    failures = failure_rows(records)
+    if failures:
+        text += ["How the failed held-out episodes failed (`rlingua eval`; the weights the run hands over, and the "
+                 "controller alone on the same episodes; shares of the failed episodes, then the object's final "
+                 "distance to its goal in m, their mean):", "",
+                 "| run | played by | failed | shares | final distance |", "|---|---|---|---|---|", *failures, ""]
     notes = [n for exp in exps for n in exp.notes]
     if notes:
         text += ["Notes:", "", *[f"* {n}" for n in notes], ""]

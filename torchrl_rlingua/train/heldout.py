@@ -3,7 +3,8 @@
 The episodes are eval rounds ``1000, 1001, ...`` of the run's seed, which no training-time
 evaluation uses (those are rounds 0, 1, ... and the step-0 round). Every weight set of the last
 checkpoint plays the same episodes: the live actor, TD3's target actor (a Polyak average of the live
-weights) and, for runs trained with ``eval_average``, that slower average.
+weights) and, for runs trained with ``eval_average``, that slower average; the run's controller can
+play them too. Each entry also says how its failed episodes failed (:mod:`.failures`).
 """
 from __future__ import annotations
 
@@ -15,32 +16,53 @@ import numpy as np
 import torch
 
 from ..evaluation import eval_round_seed, evaluate_policy
+from .failures import FailureDiagnostics
 from .run_dir import Run
 
 FIRST_HELDOUT_ROUND = 1000  # far past any run's own eval rounds
 EPISODES_PER_ROUND = 50
 
 
+def _heldout_rounds(run: Run, episodes: int) -> list[tuple[int, int]]:
+    """``(episodes, seed)`` of each held-out eval round."""
+    rounds = [min(EPISODES_PER_ROUND, episodes - k) for k in range(0, episodes, EPISODES_PER_ROUND)]
+    return [(n, eval_round_seed(run.config.seed, FIRST_HELDOUT_ROUND + i)) for i, n in enumerate(rounds)]
+
+
+def _play(env, policy, rounds: list[tuple[int, int]]) -> dict:
+    """``{"success", "success_final", "success_ever", "stderr", "episodes", "failures"}`` of ``policy``."""
+    failures = FailureDiagnostics(env)
+    results = [evaluate_policy(env, policy, n, seed=s, on_episode=failures) for n, s in rounds]
+    total = sum(n for n, _ in rounds)
+
+    def share(attr):
+        return sum(getattr(r, attr) * n for r, (n, _) in zip(results, rounds)) / total
+
+    rate = share("success_rate")
+    return {"success": rate, "success_final": share("final_success_rate"), "success_ever": share("ever_success_rate"),
+            "stderr": math.sqrt(rate * (1 - rate) / total), "episodes": total, "failures": failures.summary()}
+
+
 def heldout_success(run: Run, episodes: int = 200) -> dict:
-    """``{weights: {"success", "success_final", "success_ever", "stderr", "episodes"}}`` on ``episodes`` held-out episodes."""
+    """``{weights: {"success", "success_final", "success_ever", "stderr", "episodes", "failures"}}`` on
+    ``episodes`` held-out episodes; ``failures``: :meth:`.FailureDiagnostics.summary`."""
     env = run.make_env()
     actor, weights = run.load_actor(env)
-    rounds = [min(EPISODES_PER_ROUND, episodes - k) for k in range(0, episodes, EPISODES_PER_ROUND)]
-    seeds = [eval_round_seed(run.config.seed, FIRST_HELDOUT_ROUND + i) for i in range(len(rounds))]
+    rounds = _heldout_rounds(run, episodes)
     out = {}
     for name, params in weights.items():
-        results = []
         with params.to_module(actor):
-            results = [evaluate_policy(env, actor, n, seed=s) for n, s in zip(rounds, seeds)]
-        total = sum(rounds)
+            out[name] = _play(env, actor, rounds)
+    env.close()
+    return out
 
-        def share(attr):
-            return sum(getattr(r, attr) * n for r, n in zip(results, rounds)) / total
 
-        rate = share("success_rate")
-        out[name] = {"success": rate, "success_final": share("final_success_rate"),
-                     "success_ever": share("ever_success_rate"), "stderr": math.sqrt(rate * (1 - rate) / total),
-                     "episodes": total}
+def heldout_controller(run: Run, episodes: int = 200) -> dict:
+    """The run's controller alone on the same held-out episodes as :func:`heldout_success` (same entries)."""
+    from .builders import make_controller
+
+    env = run.make_env()
+    out = _play(env, make_controller(run.config, env), _heldout_rounds(run, episodes))
     env.close()
     return out
 
