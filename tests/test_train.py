@@ -245,6 +245,8 @@ def test_eval_average_is_evaluated_beside_the_live_actor_and_resumed(tmp_path, c
 
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["deployed"] == deployed_weights(load_run(tmp_path).evals) == load_run(tmp_path).deployed
+    last = load_run(tmp_path).evals[-1]  # the final success is the handed-over weights'
+    assert summary["final_success"] == float(last["success_online" if summary["deployed"] == "live" else "success"])
     # `rlingua eval` plays every weight set and says which one the run hands over.
     from torchrl_rlingua.cli import main as cli
 

@@ -158,7 +158,10 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
 
     run.write_eval_csv(progress["evals"])
     plot_learning_curve(run.path / "eval.csv", run.path / "learning_curve.png", title=f"{cfg.task} ({cfg.method})")
-    summary = {"final_success": progress["evals"][-1]["success"], "frames": frames, "finished": True,
+    deployed = deployed_weights(progress["evals"]) if average is not None else "live"
+    last = progress["evals"][-1]
+    summary = {"final_success": last["success_online"] if deployed == "live" and average is not None else last["success"],
+               "frames": frames, "finished": True,
                "steps_per_second": (frames - start_frames) / max(loop_seconds, 1e-9),
                # the same without the evaluation rounds (whose cost depends on eval_interval and eval_episodes)
                "training_steps_per_second": (frames - start_frames) / max(loop_seconds - eval_seconds, 1e-9),
@@ -166,7 +169,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
                "controller_failures": collector.controller_failures, "routed_llm": collector.router.routed_llm,
                "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames,
                "controller_success": progress.get("controller_success"), "q_filter": progress["q_filter"],
-               "deployed": deployed_weights(progress["evals"]) if average is not None else "live"}
+               "deployed": deployed}
     if learner.compiled is not None:
         summary["compile_seconds"] = learner.compiled.compile_seconds  # within steps_per_second's time
     run.write_summary(summary)
