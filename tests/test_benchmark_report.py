@@ -168,8 +168,11 @@ def test_docs_pages_show_the_presets_justifying_results_per_task_and_per_family(
     write_experiment(tmp_path, "side", tasks=["PandaPush"], methods=["td3"], seeds=[0], label="a side study")
     write_run(tmp_path, "PandaPush", "side", "td3-s0", [0.0, 0.1, 0.1, 0.1])
     write_experiment(tmp_path, "rlbench-50k-label5-avg-actor512", tasks=["push_button", "close_jar"],
-                     methods=["rlingua"], seeds=[0])
+                     methods=["rlingua"], seeds=[0], report={"compare": ["rlbench-50k-label5-avg-actor512-s1"]})
     write_run(tmp_path, "push_button", "rlbench-50k-label5-avg-actor512", "rlingua-s0", [0.5, 1.0, 1.0, 1.0])
+    write_experiment(tmp_path, "rlbench-50k-label5-avg-actor512-s1", tasks=["push_button"], methods=["rlingua"],
+                     seeds=[1])
+    write_run(tmp_path, "push_button", "rlbench-50k-label5-avg-actor512-s1", "rlingua-s1", [0.1, 0.2, 0.3, 0.4])
     write_report(tmp_path)
     docs = tmp_path / "docs" / "results"
     push = (docs / "PandaPush.md").read_text()
@@ -178,8 +181,9 @@ def test_docs_pages_show_the_presets_justifying_results_per_task_and_per_family(
     assert "| [side](../../benchmarks/results/PandaPush/side.md) | a side study |" in push  # the others, listed
     assert not (docs / "PandaReach.md").exists()  # no runs, no page
     family = (docs / "rlbench.md").read_text()
-    assert "| push_button | rlingua | 0 | yes | 1.00 | 0.88 | 1.00 | 200 | 200 |" in family
-    assert "| close_jar | – | – | not run yet |" in family
+    assert "| push_button | rlingua | – | 0 | yes | 1.00 | 0.88 | 1.00 | 200 | 200 |" in family
+    assert "| push_button | rlingua | `…-s1` | 1 | yes | 0.40 | 0.25 | 0.40 | – | – |" in family  # a compared one
+    assert "| close_jar | – | – | – | not run yet |" in family
     assert (tmp_path / "benchmarks" / "results" / "rlbench-rlbench-50k-label5-avg-actor512.png").exists()
 
 

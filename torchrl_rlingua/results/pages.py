@@ -87,6 +87,13 @@ def _fmt(value, digits: int = 2) -> str:
     return f"{int(value)}" if digits == 0 else f"{float(value):.{digits}f}"
 
 
+def _experiment_difference(name: str, base: str) -> str:
+    """``name`` as its suffix after ``base`` (``rlbench-50k-x-s1`` against ``rlbench-50k-x``: ``-s1``)."""
+    if name == base:
+        return "–"
+    return f"`…{name[len(base):]}`" if name.startswith(base) else f"`{name}`"
+
+
 def family_page(root: Path, family: str, section: dict, experiments: dict[str, Experiment],
                 records: dict[str, list[RunRecord]], figures: bool = True) -> str:
     """The family recipe's experiment on every task of the family: one row per task and method, one
@@ -101,26 +108,31 @@ def family_page(root: Path, family: str, section: dict, experiments: dict[str, E
             f"`best.toml [family.{family}]`: {section['about']}", "",
             f"Experiment [{exp.name}](../../benchmarks/experiments/{exp.name}.toml): {exp.label}. {exp.description}", "",
             f"![{family}](../../benchmarks/results/{family}-{exp.name}.png)", "",
-            "| task | method | seed | finished | final | mean of last 5 | best | steps to 0.8 | steps to 0.9 | held-out | steps/s |",
-            "|---|---|---|---|---|---|---|---|---|---|---|"]
+            "The experiment column names the run's experiment by its difference from this one (`–`: this one).", "",
+            "| task | method | experiment | seed | finished | final | mean of last 5 | best | steps to 0.8 | steps to 0.9 "
+            "| held-out | steps/s |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     panels = []
     for task in tasks:
-        runs = [r for e, methods in parts for r in records.get(e.name, [])
+        runs = [(e.name, r) for e, methods in parts for r in records.get(e.name, [])
                 if r.task == task and (not methods or r.method in methods)]
         if not runs:
-            text.append(f"| {task} | – | – | not run yet | | | | | | | |")
+            text.append(f"| {task} | – | – | – | not run yet | | | | | | | |")
             continue
-        controller = [r for r in runs if r.method == "controller"]
-        for r in sorted((r for r in runs if r.method != "controller"), key=lambda r: (r.method != "rlingua", r.method, r.seed)):
+        controller = [r for _, r in runs if r.method == "controller"]
+        trained = sorted(((n, r) for n, r in runs if r.method != "controller"),
+                         key=lambda nr: (nr[1].method != "rlingua", nr[1].method, nr[1].seed, nr[0]))
+        for name, r in trained:
             m = run_metrics(r)
             last = m.get("last_step")
-            text.append(f"| {task} | {r.method} | {r.seed} | {'yes' if r.finished else f'at {last}'} | "
+            text.append(f"| {task} | {r.method} | {_experiment_difference(name, exp.name)} | {r.seed} | "
+                        f"{'yes' if r.finished else f'at {last}'} | "
                         f"{_fmt(m.get('final_success'))} | {_fmt(m.get('last5_mean'))} | {_fmt(m.get('best_success'))} | "
                         f"{_fmt(m.get('steps_to_0.8'), 0)} | {_fmt(m.get('steps_to_0.9'), 0)} | "
                         f"{_fmt(m.get('heldout_success'), 3)} | {_fmt(m.get('steps_per_s'), 1)} |")
         if controller:
             finals = sorted(r.curve()[1][-1] for r in controller)
-            text.append(f"| {task} | controller alone | {len(controller)} runs | | {_fmt(statistics.median(finals))} "
+            text.append(f"| {task} | controller alone | | {len(controller)} runs | | {_fmt(statistics.median(finals))} "
                         f"| | | | | | |")
         panels.append((task, series_of(parts, records, task)))
     if figures and panels:
