@@ -102,6 +102,23 @@ def test_above_controller_from_is_where_the_curve_stays_strictly_above_the_contr
     assert by["rlingua"]["above_controller_from"] == "400"  # 0.4 at 300 equals the controller: not above
     assert by["td3"]["above_controller_from"] == ""  # ends at the controller's level
     assert by["controller"]["above_controller_from"] == ""
+    # budget 500: from 100 steps on; the worst eval is rlingua's 0.1 at 100 (0.1 - 0.4), td3's the same
+    assert float(by["rlingua"]["min_margin_after_20pct"]) == pytest.approx(-0.3)
+    assert by["controller"]["min_margin_after_20pct"] == ""
+
+
+def test_min_margin_counts_only_the_evals_from_a_fifth_of_the_budget_on(tmp_path):
+    curve = [0.0, 0.3, 0.45, 0.38, 0.6]  # evals at 100..500, the controller 0.4
+    for name, budget in (("b500", 500), ("b1000", 1000), ("b2000", 2000)):
+        write_experiment(tmp_path, name, methods=["rlingua", "controller"], seeds=[0])
+        write_run(tmp_path, "PandaReach", name, "rlingua-s0", curve, budget=budget)
+        write_run(tmp_path, "PandaReach", name, "controller-s0", [0.4])
+    write_report(tmp_path, figures=False)
+    margin = {r["experiment"]: float(r["min_margin_after_20pct"]) for r in summary(tmp_path) if r["method"] == "rlingua"}
+    assert margin["b500"] == pytest.approx(-0.4)  # from 100 on: the 0.0 counts
+    assert margin["b1000"] == pytest.approx(-0.1)  # from 200 on
+    assert margin["b2000"] == pytest.approx(-0.02)  # from 400 on: 0.38
+
 
 def test_a_runs_controller_figure_is_its_own_controllers(tmp_path):
     """The trainer's own start-of-run measurement first; a fallback never borrows another controller's runs."""

@@ -33,14 +33,14 @@ from typing import Optional
 
 from .experiments import METHOD_NAMES, Compare, Experiment, ExperimentError, load_experiments, parse_window
 from .runs import (HELD_EVALS, LIVE, RunRecord, experiment_runs, experiments_dir, repo_root, results_dir,
-                   run_metrics, stays_above, steps_to)
+                   min_margin, run_metrics, stays_above, steps_to)
 
 LIVE_ACTOR = " (live actor)"
 AVERAGED_ACTOR = " (averaged actor)"
 STOPPED = " (stopped)"
 COLUMNS = ["experiment", "task", "method", "seed", "budget", "final_success", "last5_mean", "best_success",
            "steps_to_0.8", "steps_to_0.9", "min_after_0.8", "heldout_success", "heldout_live_success", "live_last5_mean",
-           "controller_success", "above_controller_from",
+           "controller_success", "above_controller_from", "min_margin_after_20pct",
            "steps_per_s", "training_steps_per_s", "cpu",
            "last_step", "finished", "actor"]
 #: What the summary.csv columns mean (also in INDEX.md).
@@ -59,6 +59,8 @@ COLUMN_DOCS = {
                           "with the same controller (the same seed where there is one)",
     "above_controller_from": "the first eval step from which every later eval is above controller_success "
                              "(empty: the last eval is not above it, or no controller figure)",
+    "min_margin_after_20pct": "the lowest eval minus controller_success from 20 % of the budget on (negative: "
+                              "that far below the controller at its worst; empty: no controller figure)",
     "steps_per_s": "env steps per second of the run's last invocation (summary.json)",
     "training_steps_per_s": "the same without the time spent evaluating (empty: not recorded)",
     "cpu": "the CPU it ran on (run.json; empty: not recorded)",
@@ -402,6 +404,8 @@ def summary_rows(experiments: dict[str, Experiment], records: dict[str, list[Run
                 c = m["controller_success"] = controller_success(r, exp, experiments, records)
                 if c is not None:
                     m["above_controller_from"] = stays_above(*r.curve(), c + 1e-9)  # strictly above
+                    if m.get("budget"):
+                        m["min_margin_after_20pct"] = min_margin(*r.curve(), c, 0.2 * m["budget"])
             rows.append({"experiment": name, "task": r.task, "method": r.method, "seed": r.seed,
                          **{k: m.get(k) for k in COLUMNS if k not in ("experiment", "task", "method", "seed")}})
     return sorted(rows, key=lambda row: (row["experiment"], row["task"], row["method"], row["seed"]))

@@ -148,6 +148,14 @@ def stays_above(steps: list[int], values: list[float], level: float) -> Optional
     return held
 
 
+def min_margin(steps: list[int], values: list[float], reference: float, start: float) -> Optional[float]:
+    """The lowest ``value - reference`` over the evals at ``start`` steps or later (None: no eval there);
+    issue 23's "never more than 0.05 below the controller after the first 20 % of the budget" is
+    ``min_margin(..., controller, 0.2 * budget) >= -0.05``."""
+    margins = [v - reference for s, v in zip(steps, values) if s >= start]
+    return min(margins) if margins else None
+
+
 def curve_metrics(steps: list[int], values: list[float]) -> dict:
     """final_success, last5_mean, best_success, steps_to_<t> for t in THRESHOLDS, min_after_0.8, last_step."""
     out = {"final_success": values[-1], "last5_mean": statistics.mean(values[-HELD_EVALS:]),
