@@ -187,6 +187,32 @@ def test_docs_pages_show_the_presets_justifying_results_per_task_and_per_family(
     assert (tmp_path / "benchmarks" / "results" / "rlbench-rlbench-50k-label5-avg-actor512.png").exists()
 
 
+def test_a_curve_has_one_colour_on_every_panel_of_the_family_figure(tmp_path, monkeypatch):
+    import torchrl_rlingua.results.report as report
+
+    write_experiment(tmp_path, "rlbench-50k-label5-avg-actor512", tasks=["push_button", "close_jar"],
+                     methods=["rlingua"], seeds=[0], report={"compare": ["rlbench-50k-label5-avg-actor512-s1"]})
+    write_run(tmp_path, "push_button", "rlbench-50k-label5-avg-actor512", "rlingua-s0", [0.5, 1.0])
+    write_experiment(tmp_path, "rlbench-50k-label5-avg-actor512-s1", tasks=["push_button", "close_jar"],
+                     methods=["rlingua"], seeds=[1], label="seed one")
+    write_run(tmp_path, "push_button", "rlbench-50k-label5-avg-actor512-s1", "rlingua-s1", [0.1, 0.4])
+    write_run(tmp_path, "close_jar", "rlbench-50k-label5-avg-actor512-s1", "rlingua-s1", [0.2, 0.3])  # alone here
+    drawn, real_draw = {}, report.draw
+
+    def recording_draw(ax, title, series, **kwargs):
+        real_draw(ax, title, series, **kwargs)
+        drawn[title] = {line.get_label(): line.get_color() for line in ax.lines if not line.get_label().startswith("_")}
+
+    monkeypatch.setattr(report, "draw", recording_draw)
+    write_report(tmp_path)
+    seed_one = {task: next(c for label, c in lines.items() if label.startswith("seed one"))
+                for task, lines in drawn.items() if ":" not in task}  # the family figure's panels
+    assert set(seed_one) == {"push_button", "close_jar"}
+    assert seed_one["push_button"] == seed_one["close_jar"]  # the first curve of close_jar, the second of push_button
+    first = next(c for label, c in drawn["push_button"].items() if not label.startswith("seed one"))
+    assert first != seed_one["push_button"]
+
+
 def test_held_out_failures_of_the_handed_over_weights_and_the_controller_are_tabled(tmp_path):
     import json
 

@@ -147,8 +147,11 @@ def family_page(root: Path, family: str, section: dict, experiments: dict[str, E
         rows = math.ceil(len(panels) / cols)
         fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.9 * rows), squeeze=False)
         legend = {}  # every panel's curves, once each (a task without TD3 or a controller run lacks some)
+        kinds = dict.fromkeys(s.label.replace(STOPPED, "") for _, series in panels for s in series if not s.controller)
+        cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        colors = {kind: cycle[i % len(cycle)] for i, kind in enumerate(kinds)}  # one colour per curve, every panel
         for i, (ax, (task, series)) in enumerate(zip(axes.flat, panels)):
-            draw(ax, task, series, legend=False)
+            draw(ax, task, series, legend=False, colors=colors)
             below_is_empty = i + cols >= len(panels)
             ax.set_xlabel("env steps" if below_is_empty else ""), ax.set_ylabel("")
             for handle, label in zip(*ax.get_legend_handles_labels()):

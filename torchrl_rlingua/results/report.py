@@ -144,11 +144,12 @@ def series_of(parts: list[tuple[Experiment, Optional[tuple]]], records: dict[str
 # -- figures -----------------------------------------------------------------------------------------
 
 
-def draw(ax, title: str, series: list[Series], legend: bool = True) -> None:
+def draw(ax, title: str, series: list[Series], legend: bool = True, colors: Optional[dict] = None) -> None:
     """The paper's elements on one axis: per series the mean over seeds (solid), the min–max band
     across seeds, and the mean of the seeds' debiased EMA-0.95 curves (thin, dashed); the controller
     alone as a black dashed line. The raw mean leads: with evals every few thousand steps a curve has
-    tens of points, over which an EMA of 0.95 lags by ~20 of them."""
+    tens of points, over which an EMA of 0.95 lags by ~20 of them. ``colors`` (series label -> colour)
+    keeps a series' colour the same on every panel of a multi-panel figure."""
     import matplotlib.ticker
 
     for s in series:
@@ -161,7 +162,8 @@ def draw(ax, title: str, series: list[Series], legend: bool = True) -> None:
         curves = [v[:length] for _, v in s.curves.values()]
         mean = [statistics.mean(col) for col in zip(*curves)]
         n = len(s.curves)
-        line, = ax.plot(steps, mean, label=f"{s.label} ({n} seed{'s' if n > 1 else ''})")
+        color = (colors or {}).get(s.label.replace(STOPPED, ""))
+        line, = ax.plot(steps, mean, label=f"{s.label} ({n} seed{'s' if n > 1 else ''})", color=color)
         if n > 1:
             ax.fill_between(steps, [min(col) for col in zip(*curves)], [max(col) for col in zip(*curves)],
                             alpha=0.2, color=line.get_color())
