@@ -62,7 +62,7 @@ def main(argv=None) -> dict:
     average = B.make_weight_average(cfg, loss)
     learner = TD3Learner(loss, optim_actor, optim_critic, target_update, batch_size=cfg.batch_size,
                          policy_delay=cfg.policy_delay, average=average, device=B.resolve_device(cfg),
-                         compile=cfg.compile)
+                         compile=cfg.compile, sample_ahead=cfg.sample_ahead)
 
     logger = B.make_logger(cfg, run.logs)
     evaluator = TrainingEvaluator(B.make_env(cfg), nets.acting_actor, episodes=cfg.eval_episodes, seed=cfg.seed,

@@ -42,6 +42,40 @@ def make_small_policy(env, hidden=(32, 32), sigma=0.1):
     return actor, critic, make_exploration_policy(actor, env.action_spec, sigma=sigma)
 
 
+def transitions(n, *, relabel=False, labels=False, solved=False, seed=0):
+    """``n`` random PandaReach-shaped transitions (observation 6, goal 3, action 3), optionally with HER flags,
+    episode outcomes and controller labels."""
+    from tensordict import TensorDict
+
+    g = torch.Generator().manual_seed(seed)
+    td = TensorDict(
+        observation=torch.randn(n, 6, generator=g), desired_goal=torch.randn(n, 3, generator=g),
+        action=torch.rand(n, 3, generator=g) * 2 - 1,
+        next=TensorDict(observation=torch.randn(n, 6, generator=g), desired_goal=torch.randn(n, 3, generator=g),
+                        reward=-torch.rand(n, 1, generator=g), done=torch.rand(n, 1, generator=g) < 0.1,
+                        terminated=torch.rand(n, 1, generator=g) < 0.1, batch_size=[n]),
+        batch_size=[n])
+    if relabel:
+        td["her", "relabelled"] = torch.rand(n, 1, generator=g) < 0.5
+    if solved:
+        td["episode_success"] = torch.rand(n, 1, generator=g) < 0.6
+    if labels:
+        td["controller_action"] = torch.rand(n, 3, generator=g) * 2 - 1
+        td["controller_ok"] = torch.rand(n, 1, generator=g) < 0.8
+    return td
+
+
+def make_loss(env, seed=0, **kwargs):
+    """A TD3BCLoss over a small seeded actor and critics for ``env``."""
+    from torchrl_rlingua.objectives import TD3BCLoss
+
+    torch.manual_seed(seed)
+    actor, critic, _ = make_small_policy(env)
+    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, deactivate_vmap=True, **kwargs)
+    loss.make_value_estimator(gamma=0.98)
+    return loss
+
+
 def make_buffers(capacity=10_000, goal_store=None, her_ratio=0.8):
     from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 

@@ -8,12 +8,11 @@ guards, so the same recompilations; no code generation).
 """
 import pytest
 import torch
-from tensordict import TensorDict
 from torch._dynamo.utils import counters
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.objectives import SoftUpdate
 
-from conftest import make_small_policy
+from conftest import make_loss, transitions
 from torchrl_rlingua.envs import make_panda_env
 from torchrl_rlingua.objectives import TD3BCLoss
 from torchrl_rlingua.train import builders as B
@@ -35,33 +34,6 @@ def fresh_dynamo():
 @pytest.fixture(scope="module")
 def env():
     return make_panda_env("PandaReach", seed=0)
-
-
-def transitions(n, *, relabel=False, labels=False, solved=False, seed=0):
-    g = torch.Generator().manual_seed(seed)
-    td = TensorDict(
-        observation=torch.randn(n, 6, generator=g), desired_goal=torch.randn(n, 3, generator=g),
-        action=torch.rand(n, 3, generator=g) * 2 - 1,
-        next=TensorDict(observation=torch.randn(n, 6, generator=g), desired_goal=torch.randn(n, 3, generator=g),
-                        reward=-torch.rand(n, 1, generator=g), done=torch.rand(n, 1, generator=g) < 0.1,
-                        terminated=torch.rand(n, 1, generator=g) < 0.1, batch_size=[n]),
-        batch_size=[n])
-    if relabel:
-        td["her", "relabelled"] = torch.rand(n, 1, generator=g) < 0.5
-    if solved:
-        td["episode_success"] = torch.rand(n, 1, generator=g) < 0.6
-    if labels:
-        td["controller_action"] = torch.rand(n, 3, generator=g) * 2 - 1
-        td["controller_ok"] = torch.rand(n, 1, generator=g) < 0.8
-    return td
-
-
-def make_loss(env, seed=0, **kwargs):
-    torch.manual_seed(seed)
-    actor, critic, _ = make_small_policy(env)
-    loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, deactivate_vmap=True, **kwargs)
-    loss.make_value_estimator(gamma=0.98)
-    return loss
 
 
 def loss_and_grads(loss, method, td, seed):
@@ -145,16 +117,17 @@ def make_learner(env, compile, seed=0, **kwargs):
                       compile=compile, **kwargs)
 
 
-def test_recompiles_at_most_once_after_warmup(env):
-    learner = make_learner(env, dict(warmup=1, **FAST))
+@pytest.mark.parametrize("sample_ahead", [1, 4])  # 4: each batch a slice of a larger sample
+def test_recompiles_at_most_once_after_warmup(env, sample_ahead):
+    learner = make_learner(env, dict(warmup=1, **FAST), sample_ahead=sample_ahead)
     rl_buffer, llm_buffer = buffers()
     _, empty_llm = buffers(llm=False)
     learner.update(rl_buffer, empty_llm, 4)  # warm-up, then both functions compiled (no controller data yet)
     graphs = counters["stats"]["unique_graphs"]
     assert graphs == 2
-    for i in range(40):
+    for i in range(20):
         learner.loss.lambda_im = 1.0 + 0.1 * i  # a schedule
-        learner.update(rl_buffer, llm_buffer, 1)  # controller data from now on: the actor's inputs change once
+        learner.update(rl_buffer, llm_buffer, 2)  # controller data from now on: the actor's inputs change once
     assert counters["stats"]["unique_graphs"] - graphs <= 1, dict(counters["stats"])
     assert not counters["graph_break"] and not counters["recompile_limit"]
     assert counters["aot_autograd"]["total"] - graphs <= 1  # nor anything compiled behind TorchDynamo's back

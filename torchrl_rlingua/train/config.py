@@ -102,6 +102,8 @@ class TrainConfig:
     """Env steps collected between bursts of updates."""
     utd: float = 1.0
     """Gradient updates per env step."""
+    sample_ahead: int = 64
+    """Draw the batches of up to this many consecutive updates in one replay-buffer sample (``batch_size`` × N rows, then sliced). The buffers do not change between the updates of one burst, and rows are drawn i.i.d. with replacement, so the batches have the same distribution as one sample per update; it saves ~1 ms of sampling and relabelling per update. 1 draws once per update (the sampling order of runs made before 2026-12-22)."""
     obs_norm: bool = False
     """Z-score the networks' observation inputs with running statistics (HER's normaliser; not in the paper)."""
     hidden: list[int] = field(default_factory=lambda: [400, 300])
@@ -309,6 +311,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     _check(0 <= cfg.trust_floor <= 1, "trust_floor", "in [0, 1]", cfg.trust_floor)
     _check(0 <= cfg.q_filter_below <= 1, "q_filter_below", "in [0, 1]", cfg.q_filter_below)
     _check(cfg.utd > 0, "utd", "> 0", cfg.utd)
+    _check(cfg.sample_ahead >= 1, "sample_ahead", ">= 1", cfg.sample_ahead)
     _check(all(h >= 1 for h in cfg.hidden) and len(cfg.hidden) > 0, "hidden", "positive layer sizes", cfg.hidden)
     if cfg.actor_hidden is not None:
         _check(all(h >= 1 for h in cfg.actor_hidden) and len(cfg.actor_hidden) > 0, "actor_hidden",

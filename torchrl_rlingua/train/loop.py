@@ -90,7 +90,8 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     progress["q_filter"] = bool(loss.q_filter)
     learner = TD3Learner(loss, optim_actor, optim_critic, target_update, batch_size=cfg.batch_size,
                          policy_delay=cfg.policy_delay, average=average, updates=progress["updates"],
-                         device=B.resolve_device(cfg), compile=cfg.compile)
+                         device=B.resolve_device(cfg), compile=cfg.compile,
+                         sample_ahead=cfg.sample_ahead)
     trust = None
     if cfg.schedule == "trust" and cfg.uses_controller:
         trust = ControllerTrust(selector, loss, margin=cfg.trust_margin, step=cfg.trust_step, floor=cfg.trust_floor)

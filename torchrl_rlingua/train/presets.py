@@ -76,7 +76,11 @@ def _source(preset: str, section_name: str, section: dict) -> dict:
 
 #: Settings a resumed run may change: how far and how it goes on, not what it is.
 RESUME_MAY_CHANGE = ("total_steps", "stop_after", "stop_at", "resume", "out", "progress", "threads", "compile",
-                     "logger", "eval_interval", "eval_episodes", "checkpoint_interval")
+                     "logger", "eval_interval", "eval_episodes", "checkpoint_interval", "sample_ahead")
+
+#: Settings added after runs were saved, with the value that reproduces those runs: a resumed run
+#: whose config.json predates one continues as it started.
+UNSAVED_BEFORE = {"sample_ahead": 1}
 
 
 def resolve(overrides: dict) -> ResolvedConfig:
@@ -146,8 +150,8 @@ def _resolve_resumed(overrides: dict) -> ResolvedConfig | None:
         return None
     known = {f.name for f in dataclasses.fields(TrainConfig)}
     per_invocation = ("stop_after", "stop_at")  # where the last invocation was to stop, not where this one is
-    saved = {k: v for k, v in json.loads((run / "config.json").read_text()).items()
-             if k in known and k not in per_invocation}
+    on_disk = json.loads((run / "config.json").read_text())
+    saved = {k: v for k, v in {**UNSAVED_BEFORE, **on_disk}.items() if k in known and k not in per_invocation}
     for name, value in overrides.items():
         if name in RESUME_MAY_CHANGE or name not in saved:
             continue
