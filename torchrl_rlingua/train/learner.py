@@ -24,7 +24,9 @@ class TD3Learner:
     functions of the same parameters; same values and gradients). The optimisers, ``target_update``
     and every checkpointed state stay as they are, so a run can switch between eager and compiled
     on resume. ``sample_ahead`` draws the batches of that many consecutive updates in one buffer
-    sample (:meth:`batches`). A dict instead of True gives ``CompiledTD3Update``'s keyword arguments (``warmup``,
+    sample (:meth:`batches`); that has the law of one sample per update only for samplers that draw
+    rows i.i.d. with replacement (TorchRL's default ``RandomSampler``, what ``rlingua train`` builds),
+    not for prioritised or without-replacement samplers, hence the default 1. A dict instead of True gives ``CompiledTD3Update``'s keyword arguments (``warmup``,
     ``torch.compile`` options such as ``backend``).
     """
 
