@@ -23,11 +23,13 @@ class TD3Learner:
     ``compile=True`` computes the two losses with :class:`~.compiled.CompiledTD3Update` (compiled
     functions of the same parameters; same values and gradients). The optimisers, ``target_update``
     and every checkpointed state stay as they are, so a run can switch between eager and compiled
-    on resume. ``sample_ahead`` draws the batches of that many consecutive updates in one buffer
-    sample (:meth:`batches`); that has the law of one sample per update only for samplers that draw
-    rows i.i.d. with replacement (TorchRL's default ``RandomSampler``, what ``rlingua train`` builds),
-    not for prioritised or without-replacement samplers, hence the default 1. A dict instead of True gives ``CompiledTD3Update``'s keyword arguments (``warmup``,
+    on resume. A dict instead of True gives ``CompiledTD3Update``'s keyword arguments (``warmup``,
     ``torch.compile`` options such as ``backend``).
+
+    ``sample_ahead`` draws the batches of that many consecutive updates in one buffer sample
+    (:meth:`batches`). That keeps the law of one sample per update only for samplers that draw rows
+    i.i.d. with replacement (TorchRL's default ``RandomSampler``, which ``rlingua train`` builds), not
+    for prioritised or without-replacement samplers, hence the default 1.
     """
 
     def __init__(self, loss: TD3BCLoss, optim_actor: torch.optim.Optimizer, optim_critic: torch.optim.Optimizer,
