@@ -13,6 +13,7 @@ from torchrl_rlingua.envs import make_panda_env
 from torchrl_rlingua.train.config import TrainConfig
 from torchrl_rlingua.train.learner import TD3Learner
 from torchrl_rlingua.train.presets import resolve
+from torchrl_rlingua.train.run_dir import config_from_json
 
 
 class RowStream:
@@ -94,3 +95,4 @@ def test_a_run_saved_before_sample_ahead_resumes_with_one_sample_per_update(tmp_
     (run / "config.json").write_text(json.dumps(saved))
     assert resolve({"out": str(run), "resume": True}).config.sample_ahead == 1
     assert resolve({"task": "PandaReach", "out": str(tmp_path / "new")}).config.sample_ahead == 64
+    assert config_from_json(saved).sample_ahead == 1  # what `rlingua report` and `rlingua eval` read back

@@ -172,6 +172,10 @@ class TrainConfig:
 
 
 #: Fields a preset may not set: they say which run this is, not how to train.
+#: Settings added after runs were saved, with the value that reproduces those runs: a run whose
+#: config.json predates one is read back (and resumed) as it ran.
+UNSAVED_BEFORE = {"sample_ahead": 1}
+
 RUN_FIELDS = ("task", "preset", "seed", "out", "resume", "stop_after", "stop_at", "progress")
 
 

@@ -18,7 +18,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .config import RUN_FIELDS, ConfigError, TrainConfig, convert, flag, validate
+from .config import RUN_FIELDS, UNSAVED_BEFORE, ConfigError, TrainConfig, convert, flag, validate
 
 PRESETS_DIR = Path(__file__).resolve().parent / "presets"
 BUILTIN_PRESETS = ("best", "paper")
@@ -77,10 +77,6 @@ def _source(preset: str, section_name: str, section: dict) -> dict:
 #: Settings a resumed run may change: how far and how it goes on, not what it is.
 RESUME_MAY_CHANGE = ("total_steps", "stop_after", "stop_at", "resume", "out", "progress", "threads", "compile",
                      "logger", "eval_interval", "eval_episodes", "checkpoint_interval", "sample_ahead")
-
-#: Settings added after runs were saved, with the value that reproduces those runs: a resumed run
-#: whose config.json predates one continues as it started.
-UNSAVED_BEFORE = {"sample_ahead": 1}
 
 
 def resolve(overrides: dict) -> ResolvedConfig:

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Optional
 
-from .config import TrainConfig, field_type
+from .config import UNSAVED_BEFORE, TrainConfig, field_type
 
 
 def cpu_model() -> str:
@@ -121,7 +121,7 @@ _OLD_KEYS = {"no_progress": ("progress", lambda v: not v), "no_controller": ("me
 
 def config_from_json(data: dict) -> TrainConfig:
     """A :class:`TrainConfig` from a run's config.json (also one written before TrainConfig existed)."""
-    data = dict(data)
+    data = {**UNSAVED_BEFORE, **data}
     for old, (new, fn) in _OLD_KEYS.items():
         if old in data:
             data[new] = fn(data.pop(old))
