@@ -43,8 +43,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 OLD_RUN = re.compile(r"^(rlingua|td3|controller)(.*)-s(\d+)$")
 METHOD_ORDER = ("rlingua", "td3", "controller")
-#: Not training settings: where and how an invocation ran.
-IGNORED = ("out", "resume", "stop_after", "stop_at", "progress", "threads")
+#: Not training settings: where and how an invocation ran (``sample_ahead``: how many updates' rows one
+#: buffer sample draws, the same distribution either way; the old runs drew one sample per update).
+IGNORED = ("out", "resume", "stop_after", "stop_at", "progress", "threads", "sample_ahead")
 #: A field the old config.json does not have: the option did not exist yet, and this value is the old
 #: script's behaviour (its networks were always SB3's 400-300, its logs always CSV, ...).
 ABSENT_MEANS = {"method": "rlingua", "controller_variant": None, "p_min": 0.0, "warmup_steps": 0,
