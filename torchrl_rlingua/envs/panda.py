@@ -118,7 +118,7 @@ def make_panda_env(task: str, *, seed: int | None = None, device: str = "cpu",
 #: imperfect controller variants per task (torchrl_rlingua/controllers/panda/variants; issue 23 §1)
 _CONTROLLER_VARIANTS = {
     "PandaReach": ("xy-swapped", "safety-floor"),
-    "PandaPush": ("draft", "standoff-at-face", "short-standoff"),
+    "PandaPush": ("draft", "standoff-at-face", "short-standoff", "arctan-heading"),
     "PandaPickAndPlace": ("draft", "tight-held-width", "high-grasp"),
     "PandaSlide": ("draft", "soft-strike", "finger-width"),
     "PandaStack": ("draft", "strict-placed", "nominal-grip", "loose-grip"),

@@ -18,7 +18,7 @@ seeded episodes, with the command. Load one by name::
 #: ``{task: (variant, ...)}`` in registration order (the task registry reads the same names).
 VARIANTS = {
     "PandaReach": ("xy-swapped", "safety-floor"),
-    "PandaPush": ("draft", "standoff-at-face", "short-standoff"),
+    "PandaPush": ("draft", "standoff-at-face", "short-standoff", "arctan-heading"),
     "PandaPickAndPlace": ("draft", "tight-held-width", "high-grasp"),
     "PandaSlide": ("draft", "soft-strike", "finger-width"),
     "PandaStack": ("draft", "strict-placed", "nominal-grip", "loose-grip"),
