@@ -109,3 +109,27 @@ def test_a_calibrated_variant_is_clearly_worse_than_polished_and_near_its_figure
     worse = evaluate_controller(task, load_task_controller(task, variant=variant), episodes=episodes).success_rate
     assert worse <= polished - 0.3, (polished, worse)
     assert abs(worse - docstring_rate(task, variant)) <= 0.25, worse  # 20 episodes: a wide band
+
+
+def test_arctan_heading_pushes_away_from_a_target_behind_the_cube_only():
+    polished = load_task_controller("PandaPush")
+    arctan = load_task_controller("PandaPush", variant="arctan-heading")
+    gripper = np.array([0.0, -0.15, 0.10])
+    cube = np.array([0.0, 0.0, 0.02])
+    ahead, behind = np.array([0.10, 0.03, 0.02]), np.array([-0.10, 0.03, 0.02])
+    def dx(c, target):
+        return c(gripper_position=gripper, object_position=cube, target_position=target)[0]
+
+    assert dx(polished, ahead) < 0 and dx(arctan, ahead) < 0    # both go round to the cube's -x side
+    assert dx(polished, behind) > 0                             # the +x side, to push it towards -x
+    assert dx(arctan, behind) < 0                               # the -x side: it will push the cube away
+
+
+def test_cli_controller_help_names_its_own_arguments(capsys):
+    from torchrl_rlingua.cli import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(["controller", "--help"])
+    assert stop.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: rlingua controller") and "--variant" in out

@@ -173,7 +173,7 @@ def cmd_report(args) -> int:
 def cmd_controller(args) -> int:
     from .controllers.evaluate import main as evaluate_main
 
-    evaluate_main(args.rest)
+    evaluate_main(args.rest, prog="rlingua controller")
     return 0
 
 
@@ -277,8 +277,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_report_arguments(rp)
     rp.set_defaults(func=cmd_report)
 
+    # its arguments are controllers.evaluate's own, forwarded by main() (argparse.REMAINDER drops a leading --help)
     ct = sub.add_parser("controller", help="a controller alone in its task (success, where it fails)", add_help=False)
-    ct.add_argument("rest", nargs=argparse.REMAINDER)
     ct.set_defaults(func=cmd_controller)
 
     pr = sub.add_parser("prompt", help="print the assembled prompts of a task")
@@ -301,7 +301,12 @@ def main(argv=None) -> int:
     import logging
 
     logging.getLogger("torchrl").setLevel(logging.WARNING)  # its INFO lines (buffer shapes) are noise here
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, rest = parser.parse_known_args(argv)
+    if args.func is cmd_controller:
+        args.rest = rest
+    elif rest:
+        parser.error(f"unrecognized arguments: {' '.join(rest)}")
     return int(args.func(args) or 0)
 
 

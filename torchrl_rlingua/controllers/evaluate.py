@@ -294,10 +294,10 @@ def evaluate_controller(task: str | TaskSpec, controller: Callable, *, episodes:
                                    success_at=spec.success_at)
 
 
-def main(argv=None) -> None:
+def main(argv=None, prog=None) -> None:
     from .loading import load_task_controller
 
-    parser = argparse.ArgumentParser(description="Evaluate a task's rule-based controller alone (the shipped one by default).")
+    parser = argparse.ArgumentParser(prog=prog, description="Evaluate a task's rule-based controller alone (the shipped one by default).")
     parser.add_argument("task", help="a registered task: PandaReach, PandaPush, ..., push_button, open_drawer, ...")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
