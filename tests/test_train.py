@@ -67,7 +67,7 @@ def test_short_training_run_solves_reach(tmp_path):
                                   "--out", str(tmp_path), "--no-progress", "--seed", "1"])
     assert summary["final_success"] >= 0.8
     rows = (tmp_path / "eval.csv").read_text().splitlines()
-    assert rows[0] == "step,success,return,wall_time,p,success_final,success_ever" and len(rows) == 5
+    assert rows[0] == "step,success,return,wall_time,p,success_target,success_final,success_ever" and len(rows) == 5
     assert [int(r.split(",")[0]) for r in rows[1:]] == [0, 500, 1000, 1500]  # the curve starts at step 0
     # five evaluation rounds (the controller's and four of the policy's) are timed apart from training
     assert summary["eval_seconds"] > 0 and summary["training_steps_per_second"] > summary["steps_per_second"]
@@ -189,8 +189,9 @@ def test_a_resumed_run_continues_the_eval_rounds(tmp_path, monkeypatch):
             "--batch-size", "16", "--out", str(tmp_path), "--no-progress", "--seed", "3"]
     load_script().main(args + ["--stop-after", "100"])
     load_script().main(args + ["--resume"])
-    assert seeds == ([eval_round_seed(3, CONTROLLER_EVAL_ROUND), eval_round_seed(3, INITIAL_EVAL_ROUND)]
-                     + [eval_round_seed(3, k) for k in range(4)])  # the controller alone once, not again on resume
+    # The controller alone once, not again on resume; each round twice: the live and the target actor.
+    rounds = [INITIAL_EVAL_ROUND, 0, 1, 2, 3]
+    assert seeds == [eval_round_seed(3, CONTROLLER_EVAL_ROUND)] + [eval_round_seed(3, k) for k in rounds for _ in "lt"]
     assert len(set(seeds)) == 6
 
 
@@ -239,14 +240,15 @@ def test_eval_average_is_evaluated_beside_the_live_actor_and_resumed(tmp_path, c
     assert all(v.abs().sum() > 0 for v in moved.values(True, True))
     with open(tmp_path / "eval.csv") as f:
         header, *rows = [line.strip().split(",") for line in f]
-    assert "success_online" in header and len(rows) == 4  # step 0, 100, 200, 300
+    assert "success_online" in header and "success_target" in header and len(rows) == 4  # step 0, 100, 200, 300
     from torchrl_rlingua.train import load_run
     from torchrl_rlingua.train.evaluator import deployed_weights
 
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["deployed"] == deployed_weights(load_run(tmp_path).evals) == load_run(tmp_path).deployed
     last = load_run(tmp_path).evals[-1]  # the final success is the handed-over weights'
-    assert summary["final_success"] == float(last["success_online" if summary["deployed"] == "live" else "success"])
+    column = {"average": "success", "live": "success_online", "target": "success_target"}[summary["deployed"]]
+    assert summary["final_success"] == float(last[column])
     # `rlingua eval` plays every weight set and says which one the run hands over.
     from torchrl_rlingua.cli import main as cli
 
@@ -280,6 +282,77 @@ def test_the_deployed_weights_are_the_better_of_the_last_five_evals():
     assert deployed_weights([{"success": 0.9, "success_online": ""}]) == "live"
     with pytest.raises(ValueError, match="window"):
         deployed_weights([], window=0)
+
+
+def test_the_target_actor_is_handed_over_where_its_last_five_evals_are_best():
+    from torchrl_rlingua.train.evaluator import deployed_weights, success_of
+
+    def evals(live, target, average=None):
+        rows = [{"step": 100 * i, "success": l, "success_target": t} for i, (l, t) in enumerate(zip(live, target))]
+        if average is not None:
+            for row, a in zip(rows, average):
+                row.update(success=a, success_online=row["success"])
+        return rows
+
+    assert deployed_weights(evals([0.5] * 6, [0.6] * 6)) == "target"
+    assert deployed_weights(evals([0.6] * 6, [0.6] * 6)) == "live"  # a tie keeps the live actor
+    assert deployed_weights(evals([0.5] * 6, [0.6] * 6, average=[0.7] * 6)) == "average"
+    assert deployed_weights(evals([0.5] * 6, [0.8] * 6, average=[0.7] * 6)) == "target"
+    # Evals from before the target was evaluated do not count: the window is the last five that played it.
+    older = [{"step": 100 * i, "success": 1.0} for i in range(5)]
+    assert deployed_weights(older + evals([0.2] * 2, [0.3] * 2)) == "target"
+    entry = evals([0.2], [0.3], average=[0.1])[0]
+    assert (success_of(entry, "average"), success_of(entry, "live"), success_of(entry, "target")) == (0.1, 0.2, 0.3)
+    with pytest.raises(KeyError, match="target"):
+        success_of({"success": 0.5}, "target")
+
+
+def test_the_evaluator_plays_the_target_weights_then_restores_the_live_ones(monkeypatch):
+    import torch
+    from tensordict import TensorDict
+    from torchrl_rlingua.train import evaluator as evaluator_module
+
+    actor = torch.nn.Linear(2, 1)
+    torch.nn.init.constant_(actor.weight, 0.25)
+    target = TensorDict.from_module(actor).data.clone().apply(lambda t: torch.full_like(t, 0.75))
+    played = []
+
+    class Result:
+        def __init__(self, rate):
+            self.success_rate = self.final_success_rate = self.ever_success_rate = rate
+            self.mean_return = 0.0
+
+    def fingerprint(env, policy, episodes, seed):  # "success" = the weight the policy plays with
+        played.append(seed)
+        return Result(float(policy.weight.detach()[0, 0]))
+
+    monkeypatch.setattr(evaluator_module, "evaluate_policy", fingerprint)
+    entry = evaluator_module.TrainingEvaluator(None, actor, episodes=1, seed=0, target=target)(100, 3, 0.1)
+    assert (entry["success"], entry["success_target"]) == (0.25, 0.75)
+    assert float(actor.weight.detach()[0, 0]) == 0.25 and len(set(played)) == 1  # live weights back; the same episodes
+    assert "success_target" not in evaluator_module.TrainingEvaluator(None, actor, episodes=1, seed=0)(100, 3, 0.1)
+
+
+def test_the_target_actor_eval_plays_the_target_weights(tmp_path):
+    from torchrl_rlingua.evaluation import eval_round_seed, evaluate_policy
+    from torchrl_rlingua.train import load_run
+    from torchrl_rlingua.train.evaluator import deployed_weights
+
+    load_script().main(["--task", "PandaReach", "--total-steps", "200", "--eval-interval", "100",
+                        "--eval-episodes", "3", "--learning-starts", "50", "--batch-size", "16",
+                        "--out", str(tmp_path), "--no-progress", "--hidden", "32", "32"])
+    run = load_run(tmp_path)
+    assert run.config.eval_target and all("success_target" in e for e in run.evals)
+    env = run.make_env()
+    actor, weights = run.load_actor(env)
+    apart = (weights["live"] - weights["target"]).abs().sum()
+    assert all(v > 0 for v in apart.values(True, True))  # 150 updates apart
+    last_round = sum(1 for e in run.evals if int(e["step"]) > 0) - 1  # the final eval, right before the checkpoint
+    for name, column in (("target", "success_target"), ("live", "success")):
+        with weights[name].to_module(actor):
+            played = evaluate_policy(env, actor, 3, seed=eval_round_seed(run.config.seed, last_round))
+        assert played.success_rate == float(run.evals[-1][column]), name
+    assert run.deployed == deployed_weights(run.evals) == json.loads((tmp_path / "summary.json").read_text())["deployed"]
 
 
 def test_on_the_cpu_device_every_part_is_where_the_config_says(tmp_path):

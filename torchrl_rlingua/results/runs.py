@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Optional
 
 from ..train import load_run
-from ..train.evaluator import deployed_weights
+from ..train.evaluator import deployed_weights, success_of, weight_columns
 from .experiments import RUN_NAME, Experiment
 
 HELD_EVALS = 5  # evals averaged for last5_mean
@@ -66,12 +66,15 @@ class RunRecord:
 
     @property
     def deployed(self) -> str:
-        """The weight set the run hands over: ``"average"`` or ``"live"`` (:func:`~torchrl_rlingua.train.evaluator.deployed_weights`)."""
-        return deployed_weights(self.evals) if self.averaged else "live"
+        """The weight set the run hands over: ``"average"``, ``"live"`` or ``"target"`` (:func:`~torchrl_rlingua.train.evaluator.deployed_weights`)."""
+        return deployed_weights(self.evals)
 
     def curve(self, column: Optional[str] = None) -> tuple[list[int], list[float]]:
-        """``(steps, success)`` of ``column`` (default: the deployed weights' curve)."""
-        column = column or (LIVE if self.deployed == "live" and self.averaged else "success")
+        """``(steps, success)`` of ``column`` (default: the deployed weights' curve, over the evals that played them)."""
+        if column is None:
+            deployed = self.deployed
+            evals = [e for e in self.evals if deployed in weight_columns(e)]
+            return [int(float(e["step"])) for e in evals], [success_of(e, deployed) for e in evals]
         return [int(float(e["step"])) for e in self.evals], [float(e[column]) for e in self.evals]
 
 

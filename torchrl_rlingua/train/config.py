@@ -139,7 +139,9 @@ class TrainConfig:
     eval_episodes: int = 50
     """Deterministic episodes per evaluation (the controller never acts there)."""
     eval_average: Optional[float] = None
-    """Evaluate an exponential moving average of the actor's weights (this rate per actor update, e.g. 0.001) beside the live actor, on the same episodes; the run hands over whichever of the two did better over its last five evals (summary.json's ``deployed``)."""
+    """Evaluate an exponential moving average of the actor's weights (this rate per actor update, e.g. 0.001) beside the live actor, on the same episodes; the run hands over whichever weight set did best over its last five evals (summary.json's ``deployed``)."""
+    eval_target: bool = True
+    """Also evaluate TD3's target actor (the Polyak average of the live weights that the critics' targets use) on the same episodes at every eval (eval.csv's ``success_target``); it is one of the weight sets the run may hand over. Costs one more eval round per eval."""
 
     # -- the run -----------------------------------------------------------------------------------
     out: Optional[str] = None
@@ -174,7 +176,7 @@ class TrainConfig:
 #: Fields a preset may not set: they say which run this is, not how to train.
 #: Settings added after runs were saved, with the value that reproduces those runs: a run whose
 #: config.json predates one is read back (and resumed) as it ran.
-UNSAVED_BEFORE = {"sample_ahead": 1}
+UNSAVED_BEFORE = {"sample_ahead": 1, "eval_target": False}
 
 RUN_FIELDS = ("task", "preset", "seed", "out", "resume", "stop_after", "stop_at", "progress")
 

@@ -1,9 +1,11 @@
-"""Evaluation during training: the live actor and, with weight averaging, the averaged one on the same episodes."""
+"""Evaluation during training: the live actor and, on the same episodes, TD3's target actor and (with weight averaging) the averaged one."""
 from __future__ import annotations
 
 import time
 from contextlib import contextmanager
 from typing import Optional
+
+from tensordict import TensorDictBase
 
 from ..averaging import WeightAverage
 from ..evaluation import eval_round_seed, evaluate_policy
@@ -16,30 +18,59 @@ CONTROLLER_EVAL_ROUND = 999_998
 DEPLOY_WINDOW = 5
 
 
+#: The weight sets a run may hand over, in the order that breaks a tie.
+WEIGHT_SETS = ("average", "live", "target")
+
+
+def _present(entry: dict, column: str) -> bool:
+    return entry.get(column) not in (None, "")
+
+
+def weight_columns(entry: dict) -> dict[str, str]:
+    """``{weight set: eval column}`` of the sets an eval entry has: ``success`` is the averaged actor's
+    in ``eval_average`` runs (then ``success_online`` is the live one's), else the live actor's;
+    ``success_target`` is TD3's target actor's (``eval_target``)."""
+    columns = {"average": "success", "live": "success_online"} if _present(entry, "success_online") else {"live": "success"}
+    if _present(entry, "success_target"):
+        columns["target"] = "success_target"
+    return columns
+
+
+def success_of(entry: dict, weights: str) -> float:
+    """The success of ``weights`` (a :data:`WEIGHT_SETS` name) in one eval entry."""
+    columns = weight_columns(entry)
+    if weights not in columns:
+        raise KeyError(f"the eval entry has no {weights!r} weights; it has {list(columns)}")
+    return float(entry[columns[weights]])
+
+
 def deployed_weights(evals: list[dict], window: int = DEPLOY_WINDOW) -> str:
-    """The weight set a run hands over: ``"average"`` or ``"live"``, whichever has the higher mean
-    success over the last ``window`` training evaluations (the average on a tie; ``"live"`` for a run
-    without ``eval_average``).
+    """The weight set a run hands over: ``"average"``, ``"live"`` or ``"target"``, whichever has the
+    highest mean success over the last ``window`` training evaluations that played all of them (a tie
+    goes to the earlier in :data:`WEIGHT_SETS`; ``"live"`` when the run evaluated only that).
 
     The slow average stops late collapses with good controllers, but where the live actor leaves an
     imperfect controller's solution the average lags at it (push_button with a controller 2.2 cm off:
-    live 0.83, average 0.27 on 200 held-out episodes). Both play the same episodes at every
+    live 0.83, average 0.27 on 200 held-out episodes); without an average, TD3's target actor was
+    the steadier one (FetchPush seed 1: live 0.81, target 0.915). All play the same episodes at every
     evaluation, so the choice is made on training-time evidence only; held-out episodes
     (``rlingua eval``) are never used for it.
 
     Args:
         evals: eval entries in step order (``progress.json``'s or ``eval.csv``'s rows; values may be
-            strings): ``success`` and, for averaged runs, ``success_online``.
+            strings): ``success`` and, where evaluated, ``success_online`` and ``success_target``.
     """
     if window < 1:
         raise ValueError(f"window must be >= 1, got {window}")
-    pairs = [(float(e["success"]), float(e["success_online"])) for e in evals
-             if e.get("success_online") not in (None, "")]
-    if not pairs:
+    if not evals:
         return "live"
-    recent = pairs[-window:]
-    average, live = (sum(values) / len(recent) for values in zip(*recent))
-    return "live" if live > average + 1e-9 else "average"
+    names = weight_columns(evals[-1])
+    rows = [e for e in evals if weight_columns(e).keys() == names.keys()][-window:]
+    if len(names) == 1:
+        return "live"
+    means = {name: sum(float(e[column]) for e in rows) / len(rows) for name, column in names.items()}
+    best = max(means.values())
+    return next(name for name in WEIGHT_SETS if name in means and means[name] > best - 1e-9)
 
 
 class TrainingEvaluator:
@@ -49,12 +80,14 @@ class TrainingEvaluator:
     Each round's entry: ``step``, ``success`` (the task's convention), ``success_final`` and
     ``success_ever``, ``return``, ``wall_time`` (seconds since the run began, across resumes) and
     ``p``. With an ``average``, ``success``/``return`` are the averaged actor's and
-    ``success_online`` the live actor's, on the same episodes (a paired comparison).
+    ``success_online`` the live actor's, on the same episodes (a paired comparison). With
+    ``target`` (TD3's target actor parameters, as the loss holds them: read at each round, so the
+    latest Polyak average plays), ``success_target`` is its success on those episodes too.
     """
 
     def __init__(self, env, actor, *, episodes: int, seed: int, average: Optional[WeightAverage] = None,
-                 logger=None, started: float | None = None):
-        self.env, self.actor, self.average, self.logger = env, actor, average, logger
+                 target: Optional[TensorDictBase] = None, logger=None, started: float | None = None):
+        self.env, self.actor, self.average, self.target, self.logger = env, actor, average, target, logger
         self.episodes, self.seed = episodes, seed
         self.started = time.time() if started is None else started
         #: Wall-clock seconds this process spent evaluating (the policy's rounds and the controller's).
@@ -90,8 +123,12 @@ class TrainingEvaluator:
                  "success_final": result.final_success_rate, "success_ever": result.ever_success_rate}
         if self.average is not None:
             entry["success_online"] = live.success_rate
+        if self.target is not None:
+            device = next(self.actor.parameters()).device
+            with self.target.data.to(device).to_module(self.actor):
+                entry["success_target"] = evaluate_policy(self.env, self.actor, self.episodes, seed=round_seed).success_rate
         if self.logger is not None:
-            self.logger.log_scalar("eval/success", result.success_rate, step=step)
-            if self.average is not None:
-                self.logger.log_scalar("eval/success_online", live.success_rate, step=step)
+            for column in ("success", "success_online", "success_target"):
+                if column in entry:
+                    self.logger.log_scalar(f"eval/{column}", entry[column], step=step)
         return entry

@@ -17,7 +17,7 @@ from tqdm import tqdm
 from ..plotting import plot_learning_curve
 from . import builders as B
 from .config import ConfigError
-from .evaluator import CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator, deployed_weights
+from .evaluator import CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator, deployed_weights, success_of
 from .interrupt import StopRequest
 from .learner import TD3Learner
 from .presets import ResolvedConfig
@@ -80,7 +80,8 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     frames = start_frames = collector.frames
     loop_started = time.time()
     evaluator = TrainingEvaluator(B.make_env(cfg), nets.acting_actor, episodes=cfg.eval_episodes, seed=cfg.seed,
-                                  average=average, logger=logger, started=loop_started - progress.get("elapsed", 0.0))
+                                  average=average, target=loss.target_actor_network_params if cfg.eval_target else None,
+                                  logger=logger, started=loop_started - progress.get("elapsed", 0.0))
     if cfg.uses_controller and "controller_success" not in progress:
         # The controller alone, once: the line the policy should pass (and the trust schedule's yardstick).
         progress["controller_success"] = evaluator.controller_success(B.make_controller(cfg, evaluator.env),
@@ -159,9 +160,8 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
 
     run.write_eval_csv(progress["evals"])
     plot_learning_curve(run.path / "eval.csv", run.path / "learning_curve.png", title=f"{cfg.task} ({cfg.method})")
-    deployed = deployed_weights(progress["evals"]) if average is not None else "live"
-    last = progress["evals"][-1]
-    summary = {"final_success": last["success_online"] if deployed == "live" and average is not None else last["success"],
+    deployed = deployed_weights(progress["evals"])
+    summary = {"final_success": success_of(progress["evals"][-1], deployed),
                "frames": frames, "finished": True,
                "steps_per_second": (frames - start_frames) / max(loop_seconds, 1e-9),
                # the same without the evaluation rounds (whose cost depends on eval_interval and eval_episodes)

@@ -103,7 +103,8 @@ class RunDir:
 
     def write_eval_csv(self, evals: list[dict]) -> Path:
         keys = ["step", "success", "return", "wall_time", "p"]
-        keys += [k for k in ("success_online", "success_final", "success_ever", "trust") if any(k in e for e in evals)]
+        keys += [k for k in ("success_online", "success_target", "success_final", "success_ever", "trust")
+                 if any(k in e for e in evals)]
         path = self.path / "eval.csv"
         with open(path, "w", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
@@ -146,10 +147,10 @@ class Run:
 
     @property
     def deployed(self) -> str:
-        """The weight set the run hands over (``"average"`` or ``"live"``; :func:`.evaluator.deployed_weights`)."""
+        """The weight set the run hands over (``"average"``, ``"live"`` or ``"target"``; :func:`.evaluator.deployed_weights`)."""
         from .evaluator import deployed_weights
 
-        return deployed_weights(self.evals) if self.config.eval_average else "live"
+        return deployed_weights(self.evals)
 
     def make_env(self, seed: Optional[int] = None, **kwargs):
         from .builders import make_env
