@@ -123,12 +123,13 @@ def write_experiment(root: Path, name: str, **keys) -> Path:
 
 
 def write_run(root: Path, task: str, experiment: str, run: str, successes, *, step: int = 100, budget=None,
-              finished: bool = True, live=None, config: dict | None = None,
+              finished: bool = True, live=None, target=None, config: dict | None = None,
               controller_success: float | None = None) -> Path:
     """A run folder ``benchmarks/results/<task>/<experiment>/<run>`` with evals at step, 2·step, ...
 
     ``finished=False``: no summary.json, the evals in progress.json (a run stopped at its last
-    checkpoint). ``live``: the live actor's evals of an --eval-average run (``success_online``).
+    checkpoint). ``live``: the live actor's evals of an --eval-average run (``success_online``);
+    ``target``: TD3's target actor's (``success_target``).
     ``controller_success``: the trainer's own measurement of the controller at the start of the run.
     Controller runs (``controller-s<seed>``) get one eval at step 0.
     """
@@ -148,7 +149,8 @@ def write_run(root: Path, task: str, experiment: str, run: str, successes, *, st
                       eval_average=0.001 if live is not None else None, **(config or {}))
     (folder / "config.json").write_text(json.dumps(cfg.to_dict()))
     evals = [{"step": (i + 1) * step, "success": s, "return": -1.0, "wall_time": 0.0, "p": 0.1,
-              **({"success_online": live[i]} if live is not None else {})} for i, s in enumerate(successes)]
+              **({"success_online": live[i]} if live is not None else {}),
+              **({"success_target": target[i]} if target is not None else {})} for i, s in enumerate(successes)]
     if finished:
         keys = list(evals[0])
         rows = [",".join(keys)] + [",".join(str(e[k]) for k in keys) for e in evals]

@@ -64,6 +64,20 @@ def test_a_run_whose_live_actor_did_better_hands_it_over_and_reports_its_figures
     assert m["steps_to_0.8"] == 400
 
 
+def test_a_run_whose_target_actor_did_best_hands_it_over_and_reports_its_figures(tmp_path):
+    exp_path = write_experiment(tmp_path, "e", methods=["rlingua"], seeds=[0], budget=600)
+    live, target = [0.1, 0.5, 0.9, 0.7, 0.6, 0.8], [0.0, 0.4, 0.8, 0.9, 0.9, 0.9]
+    run = write_run(tmp_path, "PandaReach", "e", "rlingua-s0", live, target=target)
+    (run / "heldout.json").write_text(json.dumps({"step": 600, "heldout": {"live": {"success": 0.81},
+                                                                           "target": {"success": 0.915}}}))
+    record, = experiment_runs(load_experiment(exp_path), tmp_path / "benchmarks" / "results")
+    m = run_metrics(record)
+    assert record.deployed == m["actor"] == "target"
+    assert m["heldout_success"] == 0.915 == m["heldout_target_success"] and m["heldout_live_success"] == 0.81
+    assert m["final_success"] == 0.9 and m["steps_to_0.9"] == 400 and m["min_after_0.8"] == 0.8  # the target's curve
+    assert record.curve("success")[1] == live  # the live actor's curve stays readable
+
+
 def test_summary_csv_has_the_columns_and_a_row_per_run(tmp_path):
     write_experiment(tmp_path, "a", seeds=[0, 1])
     for seed in (0, 1):

@@ -39,7 +39,8 @@ LIVE_ACTOR = " (live actor)"
 AVERAGED_ACTOR = " (averaged actor)"
 STOPPED = " (stopped)"
 COLUMNS = ["experiment", "task", "method", "seed", "budget", "final_success", "last5_mean", "best_success",
-           "steps_to_0.8", "steps_to_0.9", "min_after_0.8", "heldout_success", "heldout_live_success", "live_last5_mean",
+           "steps_to_0.8", "steps_to_0.9", "min_after_0.8", "heldout_success", "heldout_live_success", "heldout_target_success",
+           "live_last5_mean",
            "controller_success", "above_controller_from", "min_margin_after_20pct",
            "steps_per_s", "training_steps_per_s", "cpu",
            "last_step", "finished", "actor"]
@@ -50,8 +51,10 @@ COLUMN_DOCS = {
     "steps_to_0.8": "env steps of the first eval >= 0.8 (empty: never)", "steps_to_0.9": "the same for 0.9",
     "min_after_0.8": "the lowest eval from the first eval >= 0.8 on (a late collapse; empty: never 0.8)",
     "heldout_success": "held-out success of the final weights (heldout.json; empty: not measured)",
-    "heldout_live_success": "the same for the live actor (differs from heldout_success on --eval-average runs "
-                            "that hand over the averaged actor)",
+    "heldout_live_success": "the same for the live actor (differs from heldout_success on runs that hand over "
+                            "the averaged or the target actor)",
+    "heldout_target_success": "the same for TD3's target actor (measured on every run with heldout.json, "
+                              "handed over only by runs with --eval-target)",
     "live_last5_mean": "on --eval-average runs, the live actor's mean of the last evals (the same episodes; "
                        "equal to last5_mean where the run hands over the live actor)",
     "controller_success": "the run's controller alone: measured by the trainer at the start of the run, else "
@@ -65,11 +68,10 @@ COLUMN_DOCS = {
     "training_steps_per_s": "the same without the time spent evaluating (empty: not recorded)",
     "cpu": "the CPU it ran on (run.json; empty: not recorded)",
     "last_step": "env steps of the last eval (below budget: a stopped run)",
-    "finished": "whether the run reached its budget", "actor": "the weights the run hands over, which the success "
-                                                               "columns describe: on --eval-average runs the average "
-                                                               "or the live actor, whichever has the higher mean over "
-                                                               "the last five evals (chosen on training evals only), "
-                                                               "else live"}
+    "finished": "whether the run reached its budget",
+    "actor": "the weights the run hands over, which the success columns describe: of those its evals played (live; "
+             "the average with --eval-average; TD3's target actor with --eval-target), the one with the highest "
+             "mean over the last five evals (chosen on training evals only)"}
 
 
 @dataclass

@@ -186,6 +186,7 @@ def run_metrics(record: RunRecord) -> dict:
     out = curve_metrics(steps, values)
     out.update(budget=record.config.total_steps if record.config is not None else None,
                heldout_success=heldout_success(record), heldout_live_success=heldout_success(record, "live"),
+               heldout_target_success=heldout_success(record, "target"),
                live_last5_mean=statistics.mean(record.curve(LIVE)[1][-HELD_EVALS:]) if record.averaged else None,
                steps_per_s=(record.summary or {}).get("steps_per_second") if record.method != "controller" else None,
                training_steps_per_s=(record.summary or {}).get("training_steps_per_second"),
