@@ -1,6 +1,7 @@
 """End-to-end runs of the trainer (``rlingua train``; small budgets), checkpoints and resumes."""
 import json
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -353,6 +354,23 @@ def test_the_target_actor_eval_plays_the_target_weights(tmp_path):
             played = evaluate_policy(env, actor, 3, seed=eval_round_seed(run.config.seed, last_round))
         assert played.success_rate == float(run.evals[-1][column]), name
     assert run.deployed == deployed_weights(run.evals) == json.loads((tmp_path / "summary.json").read_text())["deployed"]
+
+
+def test_heldout_split_counts_each_episode_once_on_the_side_its_condition_puts_it(tmp_path, capsys):
+    from conftest import load_repo_script
+
+    load_script().main(["--total-steps", "100", "--eval-interval", "100", "--eval-episodes", "1",
+                        "--learning-starts", "50", "--batch-size", "16", "--out", str(tmp_path), "--no-progress"])
+    split = load_repo_script("benchmarks/heldout_split.py")
+    split.main([str(tmp_path), "target_position[2] > 0.15", "--episodes", "6"])
+    lines = capsys.readouterr().out.splitlines()
+    rows = {line.split()[0]: line for line in lines[1:]}
+    assert set(rows) == {"live", "target", "controller"}
+    counts = [int(n) for n in re.findall(r" of (\d+)", rows["controller"])]
+    assert sum(counts) == 6 and 0 < counts[0] < 6  # PandaReach's targets lie above and below 15 cm
+    assert rows["controller"].split()[1] == "1.000"  # Reach's controller solves every one
+    with pytest.raises(NameError):
+        split.main([str(tmp_path), "open('/etc/passwd')", "--episodes", "1"])
 
 
 def test_on_the_cpu_device_every_part_is_where_the_config_says(tmp_path):

@@ -23,7 +23,7 @@ FIRST_HELDOUT_ROUND = 1000  # far past any run's own eval rounds
 EPISODES_PER_ROUND = 50
 
 
-def _heldout_rounds(run: Run, episodes: int) -> list[tuple[int, int]]:
+def heldout_rounds(run: Run, episodes: int) -> list[tuple[int, int]]:
     """``(episodes, seed)`` of each held-out eval round."""
     rounds = [min(EPISODES_PER_ROUND, episodes - k) for k in range(0, episodes, EPISODES_PER_ROUND)]
     return [(n, eval_round_seed(run.config.seed, FIRST_HELDOUT_ROUND + i)) for i, n in enumerate(rounds)]
@@ -48,7 +48,7 @@ def heldout_success(run: Run, episodes: int = 200) -> dict:
     ``episodes`` held-out episodes; ``failures``: :meth:`.FailureDiagnostics.summary`."""
     env = run.make_env()
     actor, weights = run.load_actor(env)
-    rounds = _heldout_rounds(run, episodes)
+    rounds = heldout_rounds(run, episodes)
     out = {}
     for name, params in weights.items():
         with params.to_module(actor):
@@ -62,7 +62,7 @@ def heldout_controller(run: Run, episodes: int = 200) -> dict:
     from .builders import make_controller
 
     env = run.make_env()
-    out = _play(env, make_controller(run.config, env), _heldout_rounds(run, episodes))
+    out = _play(env, make_controller(run.config, env), heldout_rounds(run, episodes))
     env.close()
     return out
 
