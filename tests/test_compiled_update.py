@@ -185,3 +185,18 @@ def test_observation_normaliser_statistics_follow_without_recompiling(env):
             torch.manual_seed(step)
             torch.testing.assert_close(getattr(compiled, name)(td)[0], want, rtol=1e-5, atol=1e-6)
     assert counters["stats"]["unique_graphs"] == graphs
+
+
+def test_same_losses_and_gradients_with_row_weights_from_the_data(env):
+    """The competence schedule's per-row weights (``controller_competence`` on both batches) compile too."""
+    loss = make_loss(env, q_filter=True, lambda_label=1.5)
+    compiled = CompiledTD3Update(loss, warmup=0, **FAST)
+    td = transitions(64, relabel=True, labels=True)
+    td["controller"] = transitions(64, relabel=True, seed=1)
+    generator = torch.Generator().manual_seed(3)
+    td["controller_competence"] = torch.rand(64, 1, generator=generator)
+    td["controller", "controller_competence"] = torch.rand(64, 1, generator=generator)
+    assert_same(loss, loss, compiled, td, seed=0)
+    _, weighted = loss.actor_loss(td)
+    _, unweighted = loss.actor_loss(td.exclude("controller_competence", ("controller", "controller_competence")))
+    assert weighted["loss_imitation"] < unweighted["loss_imitation"]  # the weights (all below 1) count

@@ -89,6 +89,9 @@ class LLMMixedCollector(BaseCollector):
             an :class:`~torchrl.envs.InitTracker`.
         outcome_key, outcome_at: tag every transition with whether its episode was solved
             (``"episode_success"``, see :class:`TransitionRouter`); e.g. ``("next", "success")``.
+        competence: a :class:`~torchrl_rlingua.controllers.competence.ControllerCompetence`: the
+            controller acts with probability ``p · C(s)`` and every step carries ``C(s)`` (see
+            :class:`ControllerMixer`); None: p everywhere.
         **collector_kwargs: passed to :class:`torchrl.collectors.Collector`.
     """
 
@@ -96,7 +99,8 @@ class LLMMixedCollector(BaseCollector):
                  selector: DecayingBernoulliSelector, *, frames_per_batch: int, total_frames: int = -1,
                  llm_buffer: ReplayBuffer, rl_buffer: ReplayBuffer, goal_store: GoalStore | None = None,
                  flag_key: str = "from_controller", label_key: str | None = None, exclude_keys: list | None = None,
-                 per_episode: bool = False, outcome_key=None, outcome_at: str = "ever", **collector_kwargs):
+                 per_episode: bool = False, outcome_key=None, outcome_at: str = "ever",
+                 competence: TensorDictModuleBase | None = None, **collector_kwargs):
         super().__init__()
         if "replay_buffer" in collector_kwargs:
             raise TypeError("LLMMixedCollector writes to llm_buffer and rl_buffer itself: don't pass replay_buffer")
@@ -108,7 +112,7 @@ class LLMMixedCollector(BaseCollector):
         self.controller, self.selector = controller, selector
         in_process = collector_kwargs.get("num_collectors") is None and collector_kwargs.get("backend", "direct") == "direct"
         self.mixer = ControllerMixer(controller, selector, flag_key=flag_key, advance_per_step=in_process,
-                                     label_key=label_key, per_episode=per_episode)
+                                     label_key=label_key, per_episode=per_episode, competence=competence)
         self.policy = PolicyThenMixer(policy, self.mixer)
         self.router = TransitionRouter(llm_buffer, rl_buffer, flag_key=flag_key, goal_store=goal_store,
                                        exclude_keys=exclude_keys, outcome_key=outcome_key, outcome_at=outcome_at)

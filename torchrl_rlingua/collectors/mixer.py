@@ -28,6 +28,12 @@ class ControllerMixer(TensorDictModuleBase):
     states; not in the RLingua paper): ``label_key f32[*B, A]`` and ``label_ok_key bool[*B, 1]``
     (False where the controller failed, so the label is a zero placeholder).
 
+    With a ``competence`` module (:class:`~torchrl_rlingua.controllers.competence.ControllerCompetence`,
+    writing ``C(s) f32[*B, 1]``, the controller's chance of solving the episode from each state) the
+    controller acts with probability ``p · C(s)`` instead of ``p``, and ``C(s)`` is written to the
+    step under the module's out key, where the loss reads it as the row's imitation weight. Not in
+    the paper.
+
     ``failed_key bool[*B, 1]`` marks the steps where the controller was asked and failed (raised,
     or returned NaN/inf or a wrong shape), so failures are counted from the collected data on any
     backend, including workers in other processes.
@@ -48,12 +54,14 @@ class ControllerMixer(TensorDictModuleBase):
             no labels, and the controller runs only where it acts).
         per_episode: draw once per episode instead of once per step.
         init_key: the ``bool[*B, 1]`` entry that marks an episode's first step (per-episode mode).
+        competence: scales p per state (see above); None: p everywhere.
     """
 
     def __init__(self, controller: ControllerModule, selector: DecayingBernoulliSelector, *,
                  action_key: str = "action", flag_key: str = "from_controller", advance_per_step: bool = True,
                  label_key: str | None = None, label_ok_key: str = "controller_ok",
-                 per_episode: bool = False, init_key: str = "is_init", failed_key: str = "controller_failed"):
+                 per_episode: bool = False, init_key: str = "is_init", failed_key: str = "controller_failed",
+                 competence: TensorDictModuleBase | None = None):
         super().__init__()
         self.controller = controller
         self.selector = selector
@@ -62,8 +70,11 @@ class ControllerMixer(TensorDictModuleBase):
         self.advance_per_step = advance_per_step
         self.per_episode, self.init_key, self.failed_key = per_episode, init_key, failed_key
         self._episode_draw: torch.Tensor | None = None  # per-episode mode: this episode's draw, bool[*B, 1]
-        self.in_keys = list(dict.fromkeys([action_key, *controller.in_keys] + ([init_key] if per_episode else [])))
-        self.out_keys = [action_key, flag_key, failed_key] + ([label_key, label_ok_key] if label_key else [])
+        self.competence = competence
+        self.in_keys = list(dict.fromkeys([action_key, *controller.in_keys] + ([init_key] if per_episode else [])
+                                          + (list(competence.in_keys) if competence is not None else [])))
+        self.out_keys = ([action_key, flag_key, failed_key] + ([label_key, label_ok_key] if label_key else [])
+                         + (list(competence.out_keys) if competence is not None else []))
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         batch = tensordict.batch_size
@@ -73,6 +84,9 @@ class ControllerMixer(TensorDictModuleBase):
             tensordict.set(self.failed_key, no)
             return tensordict
         use = self._draw(tensordict)
+        if self.competence is not None:
+            competence = self.competence(tensordict).get(self.competence.out_keys[0])
+            use = use & (torch.rand_like(competence) < competence)
         controller = self.controller
         if use.any() or controller.stateful or self.label_key:
             ctrl_action, ok = controller.actions(tensordict)  # reads the in_keys only: no copy of the batch

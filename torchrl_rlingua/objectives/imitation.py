@@ -41,6 +41,13 @@ def both(a: torch.Tensor | None, b: torch.Tensor | None) -> torch.Tensor | None:
     return a & b
 
 
+def times(a: torch.Tensor | None, b: torch.Tensor | None) -> torch.Tensor | None:
+    """The product of two optional ``[N]`` row weights (None: weight 1)."""
+    if a is None or b is None:
+        return b if a is None else a
+    return a * b
+
+
 def original_goal_mask(batch: TensorDictBase, relabelled_key: NestedKey = RELABELLED) -> torch.Tensor | None:
     """``bool[N]``: True for rows that kept the goal they were collected with (None: no HER entry)."""
     relabelled = batch.get(relabelled_key, None)

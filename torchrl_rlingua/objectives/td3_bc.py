@@ -9,7 +9,7 @@ from tensordict.utils import NestedKey
 from torchrl.objectives import TD3Loss
 from torchrl.objectives.value import TD0Estimator
 
-from .imitation import RELABELLED, action_mse, both, imitation_mse, original_goal_mask
+from .imitation import RELABELLED, action_mse, both, imitation_mse, original_goal_mask, times
 
 
 def _declared_out_keys(cls) -> list:
@@ -87,11 +87,16 @@ class TD3BCLoss(TD3Loss):
             that ends the episode, ``(-1 / (1 - gamma), 0)`` for rewards of -1 per step until
             success. None: unbounded (the paper, TD3). Not in the paper.
 
+    Row weights from the data: where a batch holds ``tensor_keys.controller_weight`` (``f32[N, 1]``,
+    e.g. the controller's competence ``C(s)`` that :class:`~torchrl_rlingua.collectors.ControllerMixer`
+    writes with the ``competence`` schedule) each imitation and label row's error is scaled by it
+    (times the Q-filter's 0/1 where that is on). Absent: weight 1.
+
     Keys (``set_keys``): TD3Loss's, plus ``controller="controller"`` (the nested batch),
     ``controller_action="action"`` (the controller's action inside it) and
     ``relabelled=("her", "relabelled")`` (the hindsight flag; absent means no row was relabelled),
     ``controller_label="controller_action"`` and ``controller_label_ok="controller_ok"`` (the
-    labels on RL-batch rows).
+    labels on RL-batch rows), ``controller_weight="controller_competence"`` (the rows' weights).
     """
 
     @dataclass
@@ -102,6 +107,7 @@ class TD3BCLoss(TD3Loss):
         controller_label: NestedKey = "controller_action"
         controller_label_ok: NestedKey = "controller_ok"
         episode_success: NestedKey = "episode_success"
+        controller_weight: NestedKey = "controller_competence"
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
@@ -166,7 +172,7 @@ class TD3BCLoss(TD3Loss):
         _, batch = self._split(tensordict)
         if batch is None or self.lambda_im == 0:
             return torch.zeros((), device=self.max_action.device)
-        weight = self._q_filter_weight(batch) if self.q_filter else None
+        weight = times(self._q_filter_weight(batch) if self.q_filter else None, self.data_weight(batch))
         return self.lambda_im * imitation_mse(self.actor_network, self.actor_network_params, batch,
                                               self.tensor_keys.controller_action, weight, self.tensor_keys.relabelled,
                                               self.action_weights, keep=self._successful(batch))
@@ -197,8 +203,14 @@ class TD3BCLoss(TD3Loss):
         original = original_goal_mask(rl_batch, self.tensor_keys.relabelled)
         if original is not None:
             mask = mask & original
-        weight = self._prefers_demo(rl_batch, label, actions.detach()) if self.q_filter else None
+        weight = times(self._prefers_demo(rl_batch, label, actions.detach()) if self.q_filter else None,
+                       self.data_weight(rl_batch))
         return self.lambda_label * action_mse(actions, label, weight, mask=mask, dim_weights=self.action_weights)
+
+    def data_weight(self, batch: TensorDictBase) -> torch.Tensor | None:
+        """``f32[N]``: the rows' imitation weights held by the data (``tensor_keys.controller_weight``), or None."""
+        weight = batch.get(self.tensor_keys.controller_weight, None)
+        return None if weight is None else weight.reshape(batch.shape[0]).to(self.max_action.dtype)
 
     @torch.no_grad()
     def _q_filter_weight(self, batch: TensorDictBase) -> torch.Tensor:
@@ -261,7 +273,8 @@ class TD3BCLoss(TD3Loss):
         if use_ctrl:
             mask = both(original_goal_mask(ctrl_batch, self.tensor_keys.relabelled), self._successful(ctrl_batch))
             demo = ctrl_batch.get(self.tensor_keys.controller_action)
-            weight = self._prefers_demo(ctrl_batch, demo, actions[n_rl:].detach()) if self.q_filter else None
+            weight = times(self._prefers_demo(ctrl_batch, demo, actions[n_rl:].detach()) if self.q_filter else None,
+                           self.data_weight(ctrl_batch))
             imitation = self.lambda_im * action_mse(actions[n_rl:], demo, weight, mask=mask,
                                                     dim_weights=self.action_weights)
         label = self.label_loss(rl_batch, actions[:n_rl])

@@ -17,8 +17,10 @@ from torchrl.objectives import SoftUpdate
 from ..averaging import WeightAverage
 from ..collectors import DecayingBernoulliSelector, LLMMixedCollector
 from ..controllers import ControllerModule, load_task_controller
+from ..controllers.competence import ControllerCompetence, fit_competence
 from ..data import GoalRelabel, GoalStore
 from ..envs import make_task_env
+from ..evaluation import evaluate_policy
 from ..models import InputNormalizer, make_exploration_policy, make_td3_actor_critic, observation_keys
 from ..objectives import TD3BCLoss
 from ..sandbox import UnsafeCodeError
@@ -184,17 +186,43 @@ def collector_backend(cfg: TrainConfig) -> dict:
     return options
 
 
+def make_competence(cfg: TrainConfig, env) -> Optional[ControllerCompetence]:
+    """The controller's competence ``C(s)`` for the ``competence`` schedule (unfitted), else None."""
+    if cfg.schedule != "competence" or not cfg.uses_controller:
+        return None
+    keys = observation_keys(env)
+    return ControllerCompetence(keys, sum(env.observation_spec[k].shape[-1] for k in keys))
+
+
+def fit_controller_competence(cfg: TrainConfig, competence: ControllerCompetence, controller: ControllerModule,
+                              env, seed: int) -> dict:
+    """Fit ``competence`` on ``cfg.competence_episodes`` episodes of ``controller`` alone on ``env``
+    (seeded ``seed``), each state labelled with its episode's outcome; return the fit's figures."""
+    states, solved, episode = [], [], []
+
+    def keep(trajectory, success: bool) -> None:
+        n = trajectory.shape[-1]
+        states.append(competence.inputs(trajectory).reshape(n, -1))
+        solved.append(torch.full((n,), bool(success)))
+        episode.append(torch.full((n,), len(episode), dtype=torch.int64))
+
+    evaluate_policy(env, controller, cfg.competence_episodes, seed=seed, on_episode=keep)
+    return fit_competence(competence, torch.cat(states), torch.cat(solved), torch.cat(episode), seed=cfg.seed).as_dict()
+
+
 def make_collector(cfg: TrainConfig, policy, controller: ControllerModule, selector: DecayingBernoulliSelector,
-                   buffers: ReplayBuffers, env_factory) -> LLMMixedCollector:
-    """The mixed collector: per env step (or episode) the controller acts with probability p, in this
-    process or on TorchRL's multi-process or Ray collectors (routing and HER stay in the learner)."""
+                   buffers: ReplayBuffers, env_factory, competence: Optional[ControllerCompetence] = None
+                   ) -> LLMMixedCollector:
+    """The mixed collector: per env step (or episode) the controller acts with probability p (``p · C(s)``
+    with a ``competence``), in this process or on TorchRL's multi-process or Ray collectors (routing
+    and HER stay in the learner)."""
     collector = LLMMixedCollector(
         env_factory, policy, controller, selector, frames_per_batch=cfg.frames_per_batch,
         total_frames=cfg.total_steps, llm_buffer=buffers.llm_buffer, rl_buffer=buffers.rl_buffer,
         goal_store=buffers.goal_store, label_key="controller_action" if rlingua_settings(cfg).lambda_label > 0 else None,
         per_episode=cfg.mix_episodes, exclude_keys=[k for key in BOOKKEEPING_KEYS for k in (key, ("next", key))],
         outcome_key=("next", "success") if cfg.imitate_successes else None,
-        outcome_at=get_task(cfg.task).success_at,
+        outcome_at=get_task(cfg.task).success_at, competence=competence,
         **collector_backend(cfg),
     )
     collector.set_seed(cfg.seed)

@@ -34,7 +34,7 @@ from torchrl.objectives.utils import distance_loss
 from torchrl.objectives.value import TD0Estimator
 
 from ..objectives import TD3BCLoss
-from ..objectives.imitation import both
+from ..objectives.imitation import both, times
 
 
 def _module_params(params: TensorDictBase) -> dict[str, torch.Tensor]:
@@ -92,7 +92,7 @@ class CompiledTD3Update:
 
     Supported: everything the training CLI configures (``critic_uses_controller_data``,
     ``q_filter``, ``normalize_q``, ``lambda_label``, ``action_weights``, ``imitate_successes``,
-    ``q_target_range``, HER flags, bf16 autocast inside the networks, a shared
+    ``q_target_range``, HER flags, row weights held by the data (``controller_weight``), bf16 autocast inside the networks, a shared
     :class:`~torchrl_rlingua.models.InputNormalizer`). A batch the
     functions do not cover (prioritised-replay weights, a loss mask, ``steps_to_next_obs``) goes
     to the loss's own eager methods; ``fallbacks`` counts those calls. Read at every call: the
@@ -198,8 +198,9 @@ class CompiledTD3Update:
         rl_batch, ctrl_batch = loss._split(tensordict)
         if self._eager_only(rl_batch):
             return loss.actor_loss(tensordict)
-        ctrl_obs = ctrl_action = ctrl_original = ctrl_critic = None
+        ctrl_obs = ctrl_action = ctrl_original = ctrl_critic = ctrl_weight = None
         if ctrl_batch is not None:
+            ctrl_weight = loss.data_weight(ctrl_batch)
             ctrl_obs = tuple(ctrl_batch.get(k) for k in self._actor_in)
             ctrl_action = ctrl_batch.get(keys.controller_action)
             ctrl_original = both(_original(ctrl_batch, keys.relabelled), loss._successful(ctrl_batch))
@@ -216,7 +217,7 @@ class CompiledTD3Update:
             _module_params(loss.actor_network_params), _module_params(loss.qvalue_network_params),
             tuple(rl_batch.get(k) for k in self._actor_in),
             tuple(rl_batch.get(k) for k in self._critic_in if k != keys.action),
-            ctrl_obs, ctrl_critic, ctrl_action, ctrl_original, label, label_mask,
+            ctrl_obs, ctrl_critic, ctrl_action, ctrl_original, ctrl_weight, label, label_mask, loss.data_weight(rl_batch),
             self._scalar(loss.lambda_im), self._scalar(loss.lambda_label), loss.action_weights)
         metadata = {"state_action_value_actor": q1.unsqueeze(0), "loss_imitation": imitation_and_label,
                     "loss_label": label_term}
@@ -254,8 +255,8 @@ def _value_loss(actor, critic, action_at: int, n_critics: int, policy_noise: flo
 
 
 def _actor_loss(actor, critic, action_at: int, q_filter: bool, normalize_q: bool, actor_params, critic_params,
-                rl_obs: tuple, rl_critic: tuple, ctrl_obs, ctrl_critic, ctrl_action, ctrl_original, label, label_mask,
-                lambda_im, lambda_label, dim_weights):
+                rl_obs: tuple, rl_critic: tuple, ctrl_obs, ctrl_critic, ctrl_action, ctrl_original, ctrl_weight,
+                label, label_mask, label_data_weight, lambda_im, lambda_label, dim_weights):
     """``TD3BCLoss.actor_loss`` on plain tensors: one actor call on the RL and controller rows together."""
     n_rl = rl_obs[0].shape[0]
     obs = rl_obs if ctrl_obs is None else tuple(torch.cat([a, b], 0) for a, b in zip(rl_obs, ctrl_obs))
@@ -274,6 +275,7 @@ def _actor_loss(actor, critic, action_at: int, q_filter: bool, normalize_q: bool
                 candidates = torch.cat([ctrl_action, actions[n_rl:].detach()], 0)
                 q = _call(critic, first, _with_action(twice, action_at, candidates)).squeeze(-1)
                 weight = (q[: ctrl_action.shape[0]] > q[ctrl_action.shape[0]:]).float()
+        weight = times(weight, ctrl_weight)
         imitation = lambda_im * _mse(actions[n_rl:], ctrl_action, dim_weights, weight, ctrl_original)
     label_term = torch.zeros((), device=loss.device)
     if label is not None:
@@ -282,5 +284,6 @@ def _actor_loss(actor, critic, action_at: int, q_filter: bool, normalize_q: bool
             with torch.no_grad():
                 q_label = _call(critic, first, _with_action(rl_critic, action_at, label)).squeeze(-1)
                 label_weight = (q_label > q1.detach()).float()
+        label_weight = times(label_weight, label_data_weight)
         label_term = lambda_label * _mse(actions[:n_rl], label, dim_weights, label_weight, label_mask)
     return loss + imitation + label_term, (imitation + label_term).detach(), label_term.detach(), q1.detach()

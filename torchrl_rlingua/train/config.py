@@ -70,8 +70,10 @@ class TrainConfig:
     """Clamp the critics' TD targets to ``LO HI``, the returns the rewards allow (HER's clip_return): ``0 1`` on the RLBench-like tasks (reward 1 at the success that ends the episode); none: unbounded (the paper)."""
     imitate_successes: bool = False
     """Imitate only the controller's steps of episodes that were solved, leaving its failures to the critic (not in the paper)."""
-    schedule: Literal["fixed", "trust"] = "fixed"
-    """``fixed``: the paper's blind decay of p and fixed imitation weights; ``trust``: scale p and the imitation weights down as the policy's eval success passes the controller's own (measured at the start; see ``torchrl_rlingua.train.trust``)."""
+    schedule: Literal["fixed", "trust", "competence"] = "fixed"
+    """``fixed``: the paper's blind decay of p and fixed imitation weights; ``trust``: scale p and the imitation weights down as the policy's eval success passes the controller's own (measured at the start; see ``torchrl_rlingua.train.trust``); ``competence``: per state, by the controller's chance of solving the episode from there, C(s), fitted before training on its own episodes: it acts with probability p·C(s) and its imitation and labels weigh C(s) (``torchrl_rlingua.controllers.competence``)."""
+    competence_episodes: int = 200
+    """With ``schedule competence``: controller-alone episodes C(s) is fitted on (a fifth held out to report its accuracy)."""
     trust_margin: float = 0.1
     """With ``schedule trust``: how far past the controller's success the policy must be for p and imitation to reach 0."""
     trust_step: float = 1.0
@@ -312,6 +314,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     _check(cfg.lr > 0, "lr", "> 0", cfg.lr)
     _check(0 < cfg.tau <= 1, "tau", "in (0, 1]", cfg.tau)
     _check(0 <= cfg.her_ratio <= 1, "her_ratio", "in [0, 1]", cfg.her_ratio)
+    _check(cfg.competence_episodes >= 10, "competence_episodes", ">= 10", cfg.competence_episodes)
     _check(0 < cfg.trust_margin <= 1, "trust_margin", "in (0, 1]", cfg.trust_margin)
     _check(0 < cfg.trust_step <= 1, "trust_step", "in (0, 1]", cfg.trust_step)
     _check(0 <= cfg.trust_floor <= 1, "trust_floor", "in [0, 1]", cfg.trust_floor)

@@ -14,6 +14,8 @@ from ..evaluation import eval_round_seed, evaluate_policy
 INITIAL_EVAL_ROUND = 999_999
 #: Eval round of the controller-alone evaluation at the start of a run.
 CONTROLLER_EVAL_ROUND = 999_998
+#: Eval round of the controller-alone episodes the ``competence`` schedule is fitted on.
+COMPETENCE_ROUND = 999_997
 #: Evaluations compared by :func:`deployed_weights`.
 DEPLOY_WINDOW = 5
 
@@ -94,7 +96,8 @@ class TrainingEvaluator:
         self.seconds = 0.0
 
     @contextmanager
-    def _timed(self):
+    def timed(self):
+        """Count the seconds spent inside as evaluation time (:attr:`seconds`)."""
         began = time.time()
         try:
             yield
@@ -103,12 +106,12 @@ class TrainingEvaluator:
 
     def controller_success(self, controller, round_index: int) -> float:
         """The controller alone, on a round of its own (a TensorDict module writing ``"action"``)."""
-        with self._timed():
+        with self.timed():
             return evaluate_policy(self.env, controller, self.episodes,
                                    seed=eval_round_seed(self.seed, round_index)).success_rate
 
     def __call__(self, step: int, round_index: int, p: float) -> dict:
-        with self._timed():
+        with self.timed():
             return self._evaluate(step, round_index, p)
 
     def _evaluate(self, step: int, round_index: int, p: float) -> dict:

@@ -17,7 +17,8 @@ from tqdm import tqdm
 from ..plotting import plot_learning_curve
 from . import builders as B
 from .config import ConfigError
-from .evaluator import CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator, deployed_weights, success_of
+from ..evaluation import eval_round_seed
+from .evaluator import COMPETENCE_ROUND, CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator, deployed_weights, success_of
 from .interrupt import StopRequest
 from .learner import TD3Learner
 from .presets import ResolvedConfig
@@ -62,14 +63,15 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     selector = B.make_selector(cfg)
     nets = B.make_networks(cfg, env)
     buffers = B.make_replay_buffers(cfg, env)
+    competence = B.make_competence(cfg, env)
     collector = B.make_collector(cfg, nets.exploration_policy, controller, selector, buffers,
-                                 B.make_collector_env_factory(cfg))
+                                 B.make_collector_env_factory(cfg), competence)
     loss, target_update = B.make_loss(cfg, nets.actor, nets.critic, env)
     optim_actor, optim_critic = B.make_optimizers(cfg, loss)
     average = B.make_weight_average(cfg, loss)
     checkpoint = B.make_checkpoint(loss=loss, collector=collector, llm_buffer=buffers.llm_buffer,
                                    rl_buffer=buffers.rl_buffer, optim_actor=optim_actor, optim_critic=optim_critic,
-                                   normalizer=nets.normalizer, actor_average=average)
+                                   normalizer=nets.normalizer, actor_average=average, competence=competence)
     progress = {"updates": 0, "evals": []}
     if cfg.resume:
         saved = json.loads((run.checkpoint / "manifest.json").read_text())["components"]
@@ -86,6 +88,12 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         # The controller alone, once: the line the policy should pass (and the trust schedule's yardstick).
         progress["controller_success"] = evaluator.controller_success(B.make_controller(cfg, evaluator.env),
                                                                       CONTROLLER_EVAL_ROUND)
+    if competence is not None and "competence" not in progress:
+        # Before the first batch: the mixer reads C(s) from the first step on.
+        with evaluator.timed():
+            progress["competence"] = B.fit_controller_competence(
+                cfg, competence, B.make_controller(cfg, evaluator.env), evaluator.env,
+                eval_round_seed(cfg.seed, COMPETENCE_ROUND))
     if cfg.uses_controller and not cfg.q_filter and progress["controller_success"] < cfg.q_filter_below:
         loss.q_filter = True  # before the learner, whose compiled step reads it once
     progress["q_filter"] = bool(loss.q_filter)
@@ -170,6 +178,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
                "controller_failures": collector.controller_failures, "routed_llm": collector.router.routed_llm,
                "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames,
                "controller_success": progress.get("controller_success"), "q_filter": progress["q_filter"],
+               **({"competence": progress["competence"]} if "competence" in progress else {}),
                "deployed": deployed}
     if learner.compiled is not None:
         summary["compile_seconds"] = learner.compiled.compile_seconds  # within steps_per_second's time
