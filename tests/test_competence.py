@@ -107,3 +107,23 @@ def test_a_run_fits_the_competence_once_and_resumes_with_it(tmp_path):
     assert main([*argv, "--total-steps", "200", "--resume"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["finished"] and summary["competence"] == fitted  # restored, not refitted
+
+
+def test_competence_split_reports_a_polished_controller_competent_on_both_sides(capsys):
+    import re
+
+    import pytest
+
+    from conftest import load_repo_script
+
+    split = load_repo_script("benchmarks/competence_split.py")
+    split.main(["PandaReach", "target_position[2] > 0.15", "--fit-episodes", "10", "--episodes", "8"])
+    lines = capsys.readouterr().out.splitlines()
+    fit = json.loads(lines[0])
+    assert fit["episodes"] == 10 and fit["solved_rate"] == 1.0
+    sides = [re.search(r"(\d+) episodes: mean C at the first step ([\d.]+), the controller solved ([\d.]+)", line)
+             for line in lines[2:4]]
+    assert all(sides) and sum(int(m.group(1)) for m in sides) == 8
+    assert all(float(m.group(2)) > 0.9 and m.group(3) == "1.000" for m in sides)  # Reach's controller never fails
+    with pytest.raises(NameError):
+        split.main(["PandaReach", "open('/etc/passwd')", "--fit-episodes", "10", "--episodes", "1"])

@@ -94,6 +94,11 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
             progress["competence"] = B.fit_controller_competence(
                 cfg, competence, B.make_controller(cfg, evaluator.env), evaluator.env,
                 eval_round_seed(cfg.seed, COMPETENCE_ROUND))
+        if cfg.progress:
+            fit = progress["competence"]
+            tqdm.write(f"controller competence C(s): fitted on {fit['episodes']} of its episodes (solved "
+                       f"{fit['solved_rate']:.2f}); held-out accuracy {fit['heldout_accuracy']:.2f} against "
+                       f"{fit['majority_accuracy']:.2f} for always guessing the commoner outcome")
     if cfg.uses_controller and not cfg.q_filter and progress["controller_success"] < cfg.q_filter_below:
         loss.q_filter = True  # before the learner, whose compiled step reads it once
     progress["q_filter"] = bool(loss.q_filter)
