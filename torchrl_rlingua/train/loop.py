@@ -98,7 +98,10 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
             fit = progress["competence"]
             tqdm.write(f"controller competence C(s): fitted on {fit['episodes']} of its episodes (solved "
                        f"{fit['solved_rate']:.2f}); held-out accuracy {fit['heldout_accuracy']:.2f} against "
-                       f"{fit['majority_accuracy']:.2f} for always guessing the commoner outcome")
+                       f"{fit['majority_accuracy']:.2f} for always guessing the commoner outcome"
+                       + ("; it solved every one: C ≈ 1, the schedule changes nothing" if fit["solved_rate"] == 1.0
+                          else "; no better than the guess, so C only scales p and the imitation down uniformly"
+                          if fit["heldout_accuracy"] <= fit["majority_accuracy"] else ""))
     if cfg.uses_controller and not cfg.q_filter and progress["controller_success"] < cfg.q_filter_below:
         loss.q_filter = True  # before the learner, whose compiled step reads it once
     progress["q_filter"] = bool(loss.q_filter)
