@@ -83,6 +83,17 @@ class CompetenceFit:
     def as_dict(self) -> dict:
         return asdict(self)
 
+    def summary_line(self) -> str:
+        """One line for the user: the fit against the majority guess, and whether C can help."""
+        line = (f"controller competence C(s): fitted on {self.episodes} of its episodes (solved {self.solved_rate:.2f}); "
+                f"held-out accuracy {self.heldout_accuracy:.2f} against {self.majority_accuracy:.2f} for always "
+                f"guessing the commoner outcome")
+        if self.solved_rate == 1.0:
+            return line + "; it solved every one: C ≈ 1, the schedule changes nothing"
+        if self.heldout_accuracy <= self.majority_accuracy:
+            return line + "; no better than the guess, so C only scales p and the imitation down uniformly"
+        return line
+
 
 def fit_competence(module: ControllerCompetence, states: torch.Tensor, solved: torch.Tensor,
                    episode: torch.Tensor, *, steps: int = 1500, batch_size: int = 256, lr: float = 1e-3,
@@ -110,7 +121,7 @@ def _fit(module, states, solved, episode, steps, batch_size, lr, heldout, seed) 
         raise ValueError("states, solved and episode must have one row per state")
     generator = torch.Generator().manual_seed(seed)
     states, target = states.float(), solved.float().reshape(-1, 1)
-    ids = episode.unique()
+    ids, episode_index = episode.unique(return_inverse=True)
     shuffled = ids[torch.randperm(len(ids), generator=generator)]
     n_held = int(round(heldout * len(ids))) if len(ids) >= 5 else 0
     held = torch.isin(episode, shuffled[:n_held])
@@ -127,9 +138,7 @@ def _fit(module, states, solved, episode, steps, batch_size, lr, heldout, seed) 
     _train(module, states, target, steps, batch_size, lr, generator)
     with torch.no_grad():
         mean = float(torch.sigmoid(module.logits(states)).mean())
-    episode_solved = torch.zeros(len(ids))
-    for i, e in enumerate(ids):
-        episode_solved[i] = target[episode == e][0, 0]
+    episode_solved = torch.zeros(len(ids)).scatter(0, episode_index, target[:, 0])  # one outcome per episode
     return CompetenceFit(episodes=len(ids), states=int(states.shape[0]), solved_rate=float(episode_solved.mean()),
                          heldout_episodes=n_held, heldout_accuracy=accuracy, majority_accuracy=majority,
                          mean_competence=mean)

@@ -34,18 +34,21 @@ def imitation_mse(actor: TensorDictModule, params: TensorDictBase, batch: Tensor
                       dim_weights)
 
 
-def both(a: torch.Tensor | None, b: torch.Tensor | None) -> torch.Tensor | None:
-    """The conjunction of two optional ``bool[N]`` masks (None: no mask)."""
+def _combine(a: torch.Tensor | None, b: torch.Tensor | None, op) -> torch.Tensor | None:
+    """``op(a, b)``, or whichever of the two is not None (None when both are)."""
     if a is None or b is None:
         return b if a is None else a
-    return a & b
+    return op(a, b)
+
+
+def both(a: torch.Tensor | None, b: torch.Tensor | None) -> torch.Tensor | None:
+    """The conjunction of two optional ``bool[N]`` masks (None: no mask)."""
+    return _combine(a, b, torch.logical_and)
 
 
 def times(a: torch.Tensor | None, b: torch.Tensor | None) -> torch.Tensor | None:
     """The product of two optional ``[N]`` row weights (None: weight 1)."""
-    if a is None or b is None:
-        return b if a is None else a
-    return a * b
+    return _combine(a, b, torch.mul)
 
 
 def original_goal_mask(batch: TensorDictBase, relabelled_key: NestedKey = RELABELLED) -> torch.Tensor | None:

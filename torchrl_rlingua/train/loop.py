@@ -14,10 +14,11 @@ from typing import Optional
 import torch
 from tqdm import tqdm
 
+from ..controllers.competence import CompetenceFit
+from ..evaluation import eval_round_seed
 from ..plotting import plot_learning_curve
 from . import builders as B
 from .config import ConfigError
-from ..evaluation import eval_round_seed
 from .evaluator import COMPETENCE_ROUND, CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator, deployed_weights, success_of
 from .interrupt import StopRequest
 from .learner import TD3Learner
@@ -95,13 +96,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
                 cfg, competence, B.make_controller(cfg, evaluator.env), evaluator.env,
                 eval_round_seed(cfg.seed, COMPETENCE_ROUND))
         if cfg.progress:
-            fit = progress["competence"]
-            tqdm.write(f"controller competence C(s): fitted on {fit['episodes']} of its episodes (solved "
-                       f"{fit['solved_rate']:.2f}); held-out accuracy {fit['heldout_accuracy']:.2f} against "
-                       f"{fit['majority_accuracy']:.2f} for always guessing the commoner outcome"
-                       + ("; it solved every one: C ≈ 1, the schedule changes nothing" if fit["solved_rate"] == 1.0
-                          else "; no better than the guess, so C only scales p and the imitation down uniformly"
-                          if fit["heldout_accuracy"] <= fit["majority_accuracy"] else ""))
+            tqdm.write(CompetenceFit(**progress["competence"]).summary_line())
     if cfg.uses_controller and not cfg.q_filter and progress["controller_success"] < cfg.q_filter_below:
         loss.q_filter = True  # before the learner, whose compiled step reads it once
     progress["q_filter"] = bool(loss.q_filter)
