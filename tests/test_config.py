@@ -113,6 +113,18 @@ def test_bad_settings_are_one_line_errors_naming_the_flag(flags, message, tmp_pa
     assert "Traceback" not in err
 
 
+def test_a_controller_that_fails_every_call_stops_the_run_with_one_line(tmp_path, capsys):
+    path = tmp_path / "broken.py"
+    path.write_text("import numpy as np\ndef controller(gripper_position):\n    return np.zeros(3)[7]\n")
+    assert cli_main(["train", "--task", "PandaReach", "--controller", str(path), "--total-steps", "100",
+                     "--out", str(tmp_path / "run"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("rlingua train: error: ") and "consecutive calls" in last and "IndexError" in last
+    assert f"rlingua check {path} --task PandaReach" in last
+
+
 def test_a_file_that_is_not_a_controller_is_named_not_quoted(tmp_path, capsys):
     secret = "sk-do-not-print-me-0123456789"
     for content in (f"api_key = '{secret}'\nimport os\n", f"{secret} not python at all\n"):

@@ -42,6 +42,8 @@ REFUSED = {
     "generator_yield": ("def controller(x):\n    yield x", "forbidden-syntax"),
     "dict_unpacking": ("def controller(x):\n    return {**{}, 'a': 1}", "forbidden-syntax"),
     "set_unpacking": ("def controller(x):\n    return {*x}", "forbidden-syntax"),
+    "entry_star_args": ("def controller(*obs):\n    return obs", "entry-signature"),
+    "entry_star_star_kwargs": ("def controller(**obs):\n    return obs", "entry-signature"),
     "huge_fstring_width": ("def controller(x):\n    return f'{1:>999999999}'", "format-width"),
     "catch_base_exception": ("def controller(x):\n    try:\n        pass\n    except BaseException:\n        return x",
                              "unknown-name"),

@@ -128,6 +128,16 @@ def test_call_batch_matches_single_calls_and_reports_errors_per_item():
         fn.close()
 
 
+def test_an_entry_without_inputs_runs_in_the_worker():
+    fn = compile_controller("import numpy as np\ndef controller():\n    return np.full(3, 0.5)\n")
+    try:
+        assert fn.input_names == ()
+        np.testing.assert_allclose(fn(), [0.5, 0.5, 0.5])
+        np.testing.assert_allclose(fn.call_batch([{}, {}])[1], [0.5, 0.5, 0.5])
+    finally:
+        fn.close()
+
+
 def test_controller_module_uses_one_round_trip_per_batch():
     import torch
     from tensordict import TensorDict

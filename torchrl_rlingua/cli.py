@@ -80,6 +80,7 @@ def cmd_tasks(args) -> int:
 
 
 def cmd_train(args) -> int:
+    from .controllers import ControllerFailure
     from .train import ConfigError, resolve, train
     from .train.config import overrides_from_namespace
 
@@ -87,6 +88,10 @@ def cmd_train(args) -> int:
         summary = train(resolve(overrides_from_namespace(args)), argv=["rlingua", *sys.argv[1:]])
     except ConfigError as err:
         print(f"rlingua train: error: {err}", file=sys.stderr)
+        return 2
+    except ControllerFailure as err:  # the controller failed call after call: a bad controller file, not a crash
+        hint = f"; `rlingua check {args.controller} --task {args.task}` explains" if args.controller else ""
+        print(f"rlingua train: error: {err}{hint}", file=sys.stderr)
         return 2
     _print_to_a_reader_that_may_be_gone(json.dumps(summary))
     return 0

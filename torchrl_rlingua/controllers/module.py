@@ -4,7 +4,6 @@ from __future__ import annotations
 import copy
 import inspect
 import logging
-import traceback
 from typing import Any, Callable
 
 import numpy as np
@@ -143,8 +142,9 @@ class ControllerModule(TensorDictModuleBase):
         self.last_exception = exc or self.last_exception
         if not self._logged and exc is not None:
             self._logged = True
-            tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
-            logger.warning("controller %r failed; falling back to the policy for those steps.\n%s", self.name, tb)
+            logger.warning("controller %r failed (%s: %s); falling back to the policy for those steps", self.name,
+                           type(exc).__name__, exc)
+            logger.debug("the controller's first failure", exc_info=exc)
         if self.consecutive_failures >= self.max_consecutive_failures:
             raise ControllerFailure(
                 f"controller {self.name!r} failed on {self.consecutive_failures} consecutive calls "

@@ -244,10 +244,16 @@ def _check_entry(tree: ast.Module, entry: str, inputs: Optional[Sequence[str]], 
         return out
     fn = defs[-1]
     line = lines[fn.lineno - 1] if fn.lineno <= len(lines) else ""
+    a = fn.args
+    for star, arg in (("*", a.vararg), ("**", a.kwarg)):
+        if arg is not None:
+            out.append(Violation(
+                "entry-signature", f"{entry}() must name its inputs; {star}{arg.arg} is not allowed", fn.lineno,
+                fn.col_offset, line,
+            ))
     if inputs is None:
         return out
     allowed = set(inputs)
-    a = fn.args
     positional = a.posonlyargs + a.args
     n_defaults = len(a.defaults)
     required = positional[: len(positional) - n_defaults] if n_defaults else positional
@@ -265,10 +271,6 @@ def _check_entry(tree: ast.Module, entry: str, inputs: Optional[Sequence[str]], 
                 f"{entry}() keyword parameter {arg.arg!r} is not one of the task's inputs {sorted(allowed)}",
                 fn.lineno, fn.col_offset, line,
             ))
-    if a.vararg is not None:
-        out.append(Violation(
-            "entry-signature", f"{entry}() must name its inputs; *{a.vararg.arg} is not allowed", fn.lineno, fn.col_offset, line
-        ))
     return out
 
 

@@ -233,7 +233,7 @@ class WorkerController:
 
     # -- signature ----------------------------------------------------------------------------
     def _set_params(self, params) -> None:
-        self._params = [tuple(p) for p in params] if params else None
+        self._params = [tuple(p) for p in params] if params is not None else None  # [] : an entry without inputs
         if self._params is None:
             return
         ps = [inspect.Parameter(n, inspect.Parameter.POSITIONAL_OR_KEYWORD,
