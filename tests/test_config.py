@@ -160,3 +160,20 @@ def test_the_console_command_is_installed():
     out = subprocess.run([sys.executable, "-m", "torchrl_rlingua", "train", "--help"], capture_output=True, text=True,
                          timeout=300)
     assert out.returncode == 0 and "--lambda-label" in out.stdout and "--preset" in out.stdout
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["controller", "PandaPush", "--variant", "nope"], "task 'PandaPush' has no controller variant 'nope'"),
+    (["controller", "NoSuchTask"], "unknown task 'NoSuchTask'"),
+    (["prompt", "NoSuchTask"], "no task file for 'NoSuchTask'"),
+    (["check", "{tmp}/absent.py", "--task", "PandaReach"], "no such file or directory: {tmp}/absent.py"),
+    (["check", "{tmp}/bad.py", "--task", "PandaReach"], "controller code refused: line 1"),
+    (["synthesize", "NoSuchTask", "--out", "{tmp}/out", "--replay", "{tmp}"], "no task file for 'NoSuchTask'"),
+])
+def test_every_command_reports_a_users_mistake_in_one_line(argv, message, tmp_path, capsys):
+    (tmp_path / "bad.py").write_text("def controller(gripper_position:\n")
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    assert cli_main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"rlingua {argv[0]}: error: ") and message.format(tmp=tmp_path) in err
+    assert "\n" not in err and "Traceback" not in err

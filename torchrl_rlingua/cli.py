@@ -312,7 +312,30 @@ def main(argv=None) -> int:
         args.rest = rest
     elif rest:
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except user_errors() as err:
+        print(f"rlingua {args.command}: error: {describe_user_error(err)}", file=sys.stderr)
+        return 2
+
+
+def user_errors() -> tuple[type[BaseException], ...]:
+    """What a user's input can raise (a task, variant, task file, experiment or path that does not exist,
+    a controller file the sandbox refuses): one line each, never a traceback."""
+    from .controllers import UnknownVariantError
+    from .llm.tasks import TaskFileError
+    from .results.experiments import ExperimentError
+    from .sandbox import UnsafeCodeError
+    from .tasks.registry import UnknownTaskError
+
+    return (UnknownTaskError, UnknownVariantError, TaskFileError, ExperimentError, UnsafeCodeError,
+            FileNotFoundError, IsADirectoryError, NotADirectoryError)
+
+
+def describe_user_error(err: BaseException) -> str:
+    if isinstance(err, OSError) and err.filename is not None:
+        return f"{err.strerror.lower()}: {err.filename}"
+    return str(err.args[0]) if isinstance(err, KeyError) and err.args else str(err)
 
 
 if __name__ == "__main__":

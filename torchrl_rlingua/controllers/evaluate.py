@@ -307,6 +307,8 @@ def main(argv=None, prog=None) -> None:
     which.add_argument("--variant", default=None, help="a shipped controller variant (default: the polished one)")
     which.add_argument("--random", action="store_true", help="uniform random actions instead of a controller")
     args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
 
     spec = get_task(args.task)
     controller = (RandomController(spec.actions) if args.random

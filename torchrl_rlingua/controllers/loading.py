@@ -9,7 +9,11 @@ from typing import Callable, Optional, Sequence
 from ..sandbox import compile_controller
 from ..tasks import TaskSpec, get_task, resolve_ref
 
-__all__ = ["load_controller_file", "load_task_controller", "read_controller_header"]
+__all__ = ["UnknownVariantError", "load_controller_file", "load_task_controller", "read_controller_header"]
+
+
+class UnknownVariantError(ValueError):
+    """A controller variant name the task does not ship."""
 
 _HEADER = re.compile(r"^#\s*rlingua-(task|inputs|design):\s*(.+?)\s*$", re.MULTILINE)
 
@@ -75,5 +79,5 @@ def load_task_controller(task: str | TaskSpec, path: Optional[str] = None, *, va
         raise ValueError(f"task {spec.name!r} ships no controller: pass a controller file")
     name = variant or next(iter(spec.controllers))
     if name not in spec.controllers:
-        raise ValueError(f"task {spec.name!r} has no controller variant {name!r}; it has {list(spec.controllers)}")
+        raise UnknownVariantError(f"task {spec.name!r} has no controller variant {name!r}; it has {list(spec.controllers)}")
     return resolve_ref(spec.controllers[name])
