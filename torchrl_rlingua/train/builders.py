@@ -281,5 +281,5 @@ def make_logger(cfg: TrainConfig, log_dir):
         kwargs = {"wandb_kwargs": {"mode": "offline", "dir": str(log_dir)}} if cfg.logger == "wandb" else {}
         return get_logger(cfg.logger, logger_name=str(log_dir), experiment_name=cfg.run_name, **kwargs)
     except ImportError as err:
-        raise ConfigError(f"--logger {cfg.logger}: its package is not installed ({err.name}); "
+        raise ConfigError(f"--logger {cfg.logger}: its package is not installed ({err.name or err}); "
                           f"pip install 'torchrl-rlingua[loggers]'") from None
