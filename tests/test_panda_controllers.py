@@ -68,6 +68,17 @@ def test_random_actions_do_much_worse_on_push():
     assert random.diagnostics["final_dist/object-target"] > 0.05
 
 
+def test_action_noise_is_seeded_per_episode_and_costs_precision_tasks_their_success():
+    reach = PANDA_CONTROLLERS["PandaReach"]
+    clean = evaluate_controller("PandaReach", reach, episodes=5)
+    noisy = [evaluate_controller("PandaReach", reach, episodes=5, action_noise=0.5) for _ in range(2)]
+    assert noisy[0].episode_lengths == noisy[1].episode_lengths and noisy[0].successes == noisy[1].successes
+    assert noisy[0].episode_lengths != clean.episode_lengths  # the noise moved the hand
+    push = evaluate_controller("PandaPush", PANDA_CONTROLLERS["PandaPush"], episodes=10)
+    shaken = evaluate_controller("PandaPush", PANDA_CONTROLLERS["PandaPush"], episodes=10, action_noise=1.0)
+    assert shaken.success_rate <= push.success_rate - 0.3, (shaken.summary(), push.summary())
+
+
 def test_raising_controller_is_recorded_not_raised():
     def broken(gripper_position, target_position):
         raise ZeroDivisionError("boom")

@@ -180,11 +180,15 @@ class EpisodeTracker(Protocol):
 
 def run_controller_episodes(task: str, env, observation_layout, action_layout, controller: Callable,
                             tracker: EpisodeTracker, is_success: Callable[[dict], bool], *,
-                            episodes: int, seed: int, success_at: str = "ever") -> ControllerReport:
+                            episodes: int, seed: int, success_at: str = "ever",
+                            action_noise: float = 0.0) -> ControllerReport:
     """Run ``controller`` alone in the gymnasium ``env`` for ``episodes`` episodes seeded ``seed + i``.
 
     ``is_success(info)`` reads the env's success flag; ``success_at`` is ``"ever"`` (any step
     counts) or ``"final"`` (the last step's flag decides); ``env`` is closed at the end.
+    ``action_noise`` σ > 0 adds Gaussian noise of that std to every normalised action (then clipped to
+    the action limits), drawn from ``numpy.random.default_rng(seed + i + 20_000)`` in episode ``i``: how precisely a
+    policy must reproduce the controller's actions to keep its success.
     """
     call = _ControllerCall(controller, observation_layout.names)
     successes, ever_successes, lengths, seeds, notes = [], [], [], [], []
@@ -200,13 +204,18 @@ def run_controller_episodes(task: str, env, observation_layout, action_layout, c
             success, ever, steps, error = False, False, 0, call.problem
             if hasattr(controller, "start_episode"):
                 controller.start_episode(ep_seed)
+            noise = np.random.default_rng(ep_seed + 20_000) if action_noise > 0 else None
             while error is None:
                 try:
                     action = _check_action(call(inputs), action_layout.dim)
                 except Exception:  # the controller's own bug: record it, end the episode
                     error = traceback.format_exc()
                     break
-                obs, _, terminated, truncated, info = env.step(action_layout.to_normalized(action).astype(np.float32))
+                normalized = action_layout.to_normalized(action)
+                if noise is not None:
+                    limit = action_layout.limit
+                    normalized = np.clip(normalized + noise.normal(0.0, action_noise, normalized.shape), -limit, limit)
+                obs, _, terminated, truncated, info = env.step(normalized.astype(np.float32))
                 steps += 1
                 inputs = observation_layout.extract_numpy(obs)
                 tracker.observe(inputs)
@@ -271,7 +280,7 @@ def _info_flag(key: str) -> Callable[[dict], bool]:
 
 
 def evaluate_controller(task: str | TaskSpec, controller: Callable, *, episodes: int = 100, seed: int = 0,
-                        max_steps: Optional[int] = None) -> ControllerReport:
+                        max_steps: Optional[int] = None, action_noise: float = 0.0) -> ControllerReport:
     """Run ``controller`` alone for ``episodes`` seeded episodes of a registered ``task``.
 
     Args:
@@ -280,6 +289,8 @@ def evaluate_controller(task: str | TaskSpec, controller: Callable, *, episodes:
         episodes: how many episodes; episode ``i`` is reset with seed ``seed + i``.
         seed: first reset seed.
         max_steps: episode step limit; ``None`` keeps the task's own horizon.
+        action_noise: std of Gaussian noise added to each normalised action (see
+            :func:`run_controller_episodes`); 0 plays the controller as it is.
 
     Returns:
         a :class:`ControllerReport`.
@@ -291,7 +302,7 @@ def evaluate_controller(task: str | TaskSpec, controller: Callable, *, episodes:
     env = spec.gym_env(**({} if max_steps is None else {"max_episode_steps": int(max_steps)}))
     return run_controller_episodes(spec.name, env, layout, spec.actions, controller, tracker_for(spec),
                                    _info_flag(spec.success_key), episodes=episodes, seed=seed,
-                                   success_at=spec.success_at)
+                                   success_at=spec.success_at, action_noise=action_noise)
 
 
 def main(argv=None, prog=None) -> None:
@@ -302,6 +313,9 @@ def main(argv=None, prog=None) -> None:
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-steps", type=int, default=None)
+    parser.add_argument("--action-noise", type=float, default=0.0, metavar="SIGMA",
+                        help="add Gaussian noise of this std to every normalised action: how precise a policy "
+                             "imitating the controller must be")
     which = parser.add_mutually_exclusive_group()
     which.add_argument("--controller", default=None, help="a controller .py file (loaded sandboxed)")
     which.add_argument("--variant", default=None, help="a shipped controller variant (default: the polished one)")
@@ -309,11 +323,14 @@ def main(argv=None, prog=None) -> None:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if not args.action_noise >= 0:
+        parser.error(f"--action-noise must be >= 0, got {args.action_noise}")
 
     spec = get_task(args.task)
     controller = (RandomController(spec.actions) if args.random
                   else load_task_controller(spec, args.controller, variant=args.variant))
-    report = evaluate_controller(spec, controller, episodes=args.episodes, seed=args.seed, max_steps=args.max_steps)
+    report = evaluate_controller(spec, controller, episodes=args.episodes, seed=args.seed, max_steps=args.max_steps,
+                                 action_noise=args.action_noise)
     print(report.summary())
     if report.first_error:
         print("first controller error:\n" + report.first_error)
