@@ -126,7 +126,7 @@ def cmd_eval(args) -> int:
     if args.episodes > 0:
         result["heldout"] = heldout_success(run, args.episodes)
         result["deployed"] = run.deployed
-        if args.controller and run.config.uses_controller:
+        if args.controller and run.config.plays_controller:
             result["controller"] = heldout_controller(run, args.episodes)
         path = run.path / "heldout.json"
         earlier = []

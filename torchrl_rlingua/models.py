@@ -114,15 +114,14 @@ class _CatMLP(nn.Module):
 
 
 def observation_keys(env) -> list[str]:
-    """``["observation", "desired_goal"]`` for goal envs, else ``["observation"]``.
+    """``["observation", "desired_goal"]`` for goal envs, else ``["observation"]``; plus
+    ``"base_action"`` on residual envs (:class:`~torchrl_rlingua.controllers.residual.ControllerResidual`).
 
     The goal is concatenated inside the networks, never by an env transform, so that
     hindsight relabelling of ``desired_goal`` reaches them.
     """
-    keys = ["observation"]
-    if "desired_goal" in env.observation_spec.keys():
-        keys.append("desired_goal")
-    return keys
+    present = env.observation_spec.keys()
+    return ["observation", *(key for key in ("desired_goal", "base_action") if key in present)]
 
 
 def cpu_has_native_bf16(cpuinfo: str | Path = "/proc/cpuinfo") -> bool | None:

@@ -18,6 +18,7 @@ from ..averaging import WeightAverage
 from ..collectors import DecayingBernoulliSelector, LLMMixedCollector
 from ..controllers import ControllerModule, load_task_controller
 from ..controllers.competence import ControllerCompetence, fit_competence
+from ..controllers.residual import ControllerResidual
 from ..data import GoalRelabel, GoalStore
 from ..envs import make_task_env
 from ..evaluation import evaluate_policy
@@ -47,9 +48,17 @@ def rlingua_settings(cfg: TrainConfig) -> RLinguaSettings:
     return RLinguaSettings(cfg.p_llm, cfg.p_min, cfg.warmup_steps, cfg.lambda_im, cfg.lambda_label)
 
 
-def make_env(cfg: TrainConfig, *, seed: Optional[int] = None, **kwargs):
-    """The task's TorchRL env (``seed`` None: unseeded, e.g. the eval env, seeded per eval round)."""
-    return make_task_env(cfg.task, seed=seed, **kwargs)
+def make_env(cfg: TrainConfig, *, seed: Optional[int] = None, residual: bool = True, **kwargs):
+    """The task's TorchRL env (``seed`` None: unseeded, e.g. the eval env, seeded per eval round).
+
+    With ``residual_scale`` the env executes the controller's action plus the policy's correction
+    (:class:`~torchrl_rlingua.controllers.residual.ControllerResidual`); ``residual=False``: the plain
+    task, where the controller plays alone.
+    """
+    env = make_task_env(cfg.task, seed=seed, **kwargs)
+    if cfg.residual and residual:
+        env.append_transform(ControllerResidual(make_controller(cfg, env), cfg.residual_scale))
+    return env
 
 
 def make_collector_env_factory(cfg: TrainConfig):
@@ -117,6 +126,11 @@ def make_networks(cfg: TrainConfig, env) -> Networks:
     normalizer = InputNormalizer(observation_keys(env)) if cfg.obs_norm else None
     actor, critic = make_td3_actor_critic(env, cfg.hidden, precision=cfg.precision, normalizer=normalizer,
                                           actor_hidden=cfg.actor_hidden)
+    if cfg.residual:
+        head = actor.module.mlp[-1]  # a correction of 0 at first: the policy starts as the controller
+        with torch.no_grad():
+            head.weight.zero_()
+            head.bias.zero_()
     device = resolve_device(cfg)
     acting = actor
     if device.type != "cpu":

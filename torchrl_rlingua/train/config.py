@@ -80,6 +80,8 @@ class TrainConfig:
     """With ``schedule trust``: the most the trust may move per evaluation (1: straight to its target; smaller values damp the oscillation of an eval-level trust)."""
     trust_floor: float = 0.0
     """With ``schedule trust``: the lowest trust, so p and the imitation weights never fall below this share of the paper's schedule."""
+    residual_scale: float = 0.0
+    """Residual RL on the controller instead of imitating it (Silver et al. 2018; not in the paper): the env executes clamp(a_controller(s) + residual_scale · π(s)), so the policy learns a correction of at most this size per action dimension, starting from the controller's success (its output layer starts at 0; it also reads the controller's action). For tasks whose controller cannot be imitated closely enough. Needs ``--method td3`` (the controller then acts at every step, inside the env) and ``--her-ratio 0`` (the controller's action depends on the goal, so relabelled transitions are not the residual task's). 0: off."""
 
     # -- TD3 ---------------------------------------------------------------------------------------
     gamma: float = 0.98
@@ -94,6 +96,8 @@ class TrainConfig:
     """Critic updates per actor (and target) update."""
     learning_starts: int = 100
     """Env steps before the first update."""
+    actor_learning_starts: int = 0
+    """Env steps before the actor's first update; the critics learn from ``learning_starts`` on (a critic burn-in, as residual RL's: the policy stays what it starts as until the critic has seen its returns)."""
     buffer_size: int = 1_000_000
     """Capacity of each replay buffer (capped at total_steps)."""
     exploration_noise: float = 0.1
@@ -170,6 +174,16 @@ class TrainConfig:
     @property
     def uses_controller(self) -> bool:
         return self.method == "rlingua"
+
+    @property
+    def residual(self) -> bool:
+        """The policy acts as a correction of the controller (``residual_scale > 0``)."""
+        return self.residual_scale > 0
+
+    @property
+    def plays_controller(self) -> bool:
+        """The controller acts in the run (mixed rollouts, or as the base of a residual), so its own success is measured."""
+        return self.uses_controller or self.residual
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -303,7 +317,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     for name in ("total_steps", "batch_size", "buffer_size", "frames_per_batch", "eval_interval", "eval_episodes",
                  "checkpoint_interval", "threads", "policy_delay"):
         _check(getattr(cfg, name) >= 1, name, ">= 1", getattr(cfg, name))
-    for name in ("warmup_steps", "learning_starts"):
+    for name in ("warmup_steps", "learning_starts", "actor_learning_starts"):
         _check(getattr(cfg, name) >= 0, name, ">= 0", getattr(cfg, name))
     for name in ("lambda_im", "lambda_label", "exploration_noise"):
         _check(getattr(cfg, name) >= 0, name, ">= 0", getattr(cfg, name))
@@ -354,6 +368,13 @@ def validate(cfg: TrainConfig) -> TrainConfig:
                           f"the learner), got --backend {cfg.backend} --collectors {cfg.collectors}")
     if cfg.ray_address is not None and cfg.backend != "ray":
         raise ConfigError("--ray-address needs --backend ray")
+    _check(cfg.residual_scale >= 0, "residual_scale", ">= 0", cfg.residual_scale)
+    if cfg.residual and cfg.method != "td3":
+        raise ConfigError(f"--residual-scale {cfg.residual_scale} needs --method td3: the controller acts at every step "
+                          f"inside the env, so there is nothing to mix or imitate")
+    if cfg.residual and cfg.her_ratio > 0:
+        raise ConfigError(f"--residual-scale {cfg.residual_scale} needs --her-ratio 0: the controller's action depends on "
+                          f"the goal, so a relabelled transition is not one of the residual task")
     if cfg.controller is not None and cfg.controller_variant is not None:
         raise ConfigError("--controller and --controller-variant both name a controller: give one")
     return cfg

@@ -14,6 +14,7 @@ from typing import Optional
 import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from ..controllers.residual import BASE_ACTION_KEY
 from ..evaluation import eval_round_seed
 from .builders import make_controller
 from .heldout import FIRST_HELDOUT_ROUND
@@ -52,9 +53,15 @@ def policy_against_controller(run: Run, episodes: int = 20, weights: Optional[li
         with sets[name].to_module(actor), set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
             for _ in range(episodes):
                 traj = env.rollout(10_000, actor, break_when_any_done=True)  # [T]
-                controller.reset()
-                ctrl = torch.cat([controller(traj[t:t + 1].clone()).get(controller.out_key) for t in range(traj.shape[0])])
-                policy = traj.get("action")
+                if run.config.residual:  # the env's own controller acted; the action executed is its plus the correction
+                    ctrl = traj.get(BASE_ACTION_KEY)
+                    space = env.action_spec.space
+                    policy = (ctrl + run.config.residual_scale * traj.get("action")).clamp(space.low, space.high)
+                else:
+                    controller.reset()
+                    ctrl = torch.cat([controller(traj[t:t + 1].clone()).get(controller.out_key)
+                                      for t in range(traj.shape[0])])
+                    policy = traj.get("action")
                 gap = (policy - ctrl).abs()  # [T, A]
                 gaps.append(gap)
                 flips.append(((policy * ctrl) < 0) & (policy.abs() > 0.5) & (ctrl.abs() > 0.5))

@@ -104,10 +104,11 @@ class TrainingEvaluator:
         finally:
             self.seconds += time.time() - began
 
-    def controller_success(self, controller, round_index: int) -> float:
-        """The controller alone, on a round of its own (a TensorDict module writing ``"action"``)."""
+    def controller_success(self, controller, round_index: int, env=None) -> float:
+        """The controller alone, on a round of its own (a TensorDict module writing ``"action"``), on
+        ``env`` (default: the eval env; a residual run passes the plain task's)."""
         with self.timed():
-            return evaluate_policy(self.env, controller, self.episodes,
+            return evaluate_policy(env if env is not None else self.env, controller, self.episodes,
                                    seed=eval_round_seed(self.seed, round_index)).success_rate
 
     def __call__(self, step: int, round_index: int, p: float) -> dict:

@@ -61,7 +61,7 @@ def heldout_controller(run: Run, episodes: int = 200) -> dict:
     """The run's controller alone on the same held-out episodes as :func:`heldout_success` (same entries)."""
     from .builders import make_controller
 
-    env = run.make_env()
+    env = run.make_env(residual=False)
     out = _play(env, make_controller(run.config, env), heldout_rounds(run, episodes))
     env.close()
     return out

@@ -61,9 +61,12 @@ class TD3Learner:
             for i in range(k):
                 yield drawn[i * size:(i + 1) * size] if k > 1 else drawn
 
-    def update(self, rl_buffer: ReplayBuffer, llm_buffer: ReplayBuffer, n: int) -> dict:
+    def update(self, rl_buffer: ReplayBuffer, llm_buffer: ReplayBuffer, n: int, *, train_actor: bool = True) -> dict:
         """``n`` updates; returns the last losses as floats (``loss_qvalue``, and once the actor has
-        stepped ``loss_actor_total``, ``loss_imitation``, ``loss_label``)."""
+        stepped ``loss_actor_total``, ``loss_imitation``, ``loss_label``).
+
+        ``train_actor=False``: the critics (and the target networks) only, the actor left as it is
+        (a critic burn-in)."""
         metrics = {}
         for td in self.batches(rl_buffer, llm_buffer, n):
             compiling = self.compiled is not None and not self.compiled.ready
@@ -74,14 +77,16 @@ class TD3Learner:
             self.optim_critic.step()
             self.updates += 1
             if self.updates % self.policy_delay == 0:
-                loss_a, meta = self._losses.actor_loss(td)
-                self.optim_actor.zero_grad()
-                loss_a.backward()
-                self.optim_actor.step()
+                if train_actor:
+                    loss_a, meta = self._losses.actor_loss(td)
+                    self.optim_actor.zero_grad()
+                    loss_a.backward()
+                    self.optim_actor.step()
+                    metrics.update(loss_actor_total=loss_a, loss_imitation=meta["loss_imitation"],
+                                   loss_label=meta["loss_label"])
                 self.target_update.step()
-                if self.average is not None:
+                if self.average is not None and train_actor:
                     self.average.update(self.loss.actor_network_params)
-                metrics.update(loss_actor_total=loss_a, loss_imitation=meta["loss_imitation"], loss_label=meta["loss_label"])
             metrics["loss_qvalue"] = loss_q
             if compiling:
                 self.compiled.compile_seconds += time.perf_counter() - started

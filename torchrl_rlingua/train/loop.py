@@ -85,10 +85,11 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     evaluator = TrainingEvaluator(B.make_env(cfg), nets.acting_actor, episodes=cfg.eval_episodes, seed=cfg.seed,
                                   average=average, target=loss.target_actor_network_params if cfg.eval_target else None,
                                   logger=logger, started=loop_started - progress.get("elapsed", 0.0))
-    if cfg.uses_controller and "controller_success" not in progress:
+    if cfg.plays_controller and "controller_success" not in progress:
         # The controller alone, once: the line the policy should pass (and the trust schedule's yardstick).
-        progress["controller_success"] = evaluator.controller_success(B.make_controller(cfg, evaluator.env),
-                                                                      CONTROLLER_EVAL_ROUND)
+        plain = B.make_env(cfg, residual=False) if cfg.residual else evaluator.env
+        progress["controller_success"] = evaluator.controller_success(B.make_controller(cfg, plain),
+                                                                      CONTROLLER_EVAL_ROUND, env=plain)
     if competence is not None and "competence" not in progress:
         # Before the first batch: the mixer reads C(s) from the first step on.
         with evaluator.timed():
@@ -145,7 +146,9 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
                 nets.normalizer.update(batch)
             # Transitions reach the buffers when their episode ends: the first may still be in flight.
             if frames >= cfg.learning_starts and len(buffers.rl_buffer) + len(buffers.llm_buffer) > 0:
-                for name, value in learner.update(buffers.rl_buffer, buffers.llm_buffer, int(n * cfg.utd)).items():
+                updates = learner.update(buffers.rl_buffer, buffers.llm_buffer, int(n * cfg.utd),
+                                         train_actor=frames >= cfg.actor_learning_starts)
+                for name, value in updates.items():
                     logger.log_scalar(f"train/{name}", value, step=frames)
                 B.sync_acting_weights(nets)
             logger.log_scalar("train/p_llm", collector.p, step=frames)
