@@ -130,3 +130,20 @@ def test_a_residual_run_trains_measures_its_controller_and_evaluates_held_out(tm
     alone = ControllerModule(load_task_controller(TASK), plain.observation_layout, plain.action_layout)
     expected = [evaluate_policy(plain, alone, n, seed=s).success_rate * n for n, s in heldout_rounds(run, 4)]
     assert controller["success"] == pytest.approx(sum(expected) / 4)
+
+
+def test_the_residual_penalty_is_the_mean_squared_correction_added_to_the_actor_loss():
+    env = make_panda_env("PandaReach")
+    batch = transitions(32)
+    with_penalty, without = make_loss(env, lambda_residual=0.4), make_loss(env)
+    loss_with, meta = with_penalty.actor_loss(batch)
+    loss_without, _ = without.actor_loss(batch)
+    with without.actor_network_params.to_module(without.actor_network):
+        actions = without.actor_network(batch.select(*without.actor_network.in_keys).clone())["action"]
+    expected = 0.4 * actions.pow(2).sum(-1).mean()
+    torch.testing.assert_close(loss_with - loss_without, expected)
+    torch.testing.assert_close(meta["loss_imitation"], expected)
+    # The standalone forward reports it in loss_imitation too.
+    torch.testing.assert_close(with_penalty(batch.clone())["loss_imitation"], expected)
+    with pytest.raises(ConfigError, match="needs --residual-scale"):
+        resolve({"task": TASK, "residual_penalty": 0.4})

@@ -71,6 +71,8 @@ class TD3BCLoss(TD3Loss):
             term stops holding the policy back where it has surpassed the controller. It gates
             the labels on the RL batch the same way, row by row: ``Q₁(s, label) > Q₁(s, π(s))``.
         lambda_label: weight of imitating the controller's labels on the RL batch (0: off).
+        lambda_residual: weight of ``mean ‖π(s)‖²`` on the RL batch, for a policy that is a correction
+            of a controller (:meth:`residual_loss`; counted in ``loss_imitation``; 0: off).
         normalize_q: divide the actor term by the batch's mean ``|Q₁(s, π(s))|`` (detached), as
             Fujimoto & Gu's TD3+BC does with α = 1: the RL term then has unit scale and
             ``lambda_im``/``lambda_label`` weigh imitation against it whatever the returns' scale
@@ -116,7 +118,7 @@ class TD3BCLoss(TD3Loss):
     def __init__(self, actor_network, qvalue_network, *, action_spec=None, lambda_im: float = 1.0,
                  critic_uses_controller_data: bool = False, q_filter: bool = False, lambda_label: float = 0.0,
                  normalize_q: bool = False, action_weights=None, imitate_successes: bool = False,
-                 q_target_range=None, loss_function: str = "l2", **td3_kwargs):
+                 q_target_range=None, lambda_residual: float = 0.0, loss_function: str = "l2", **td3_kwargs):
         if q_target_range is not None:
             low, high = (float(v) for v in q_target_range)
             if not low < high:
@@ -125,12 +127,14 @@ class TD3BCLoss(TD3Loss):
         self.q_target_range = q_target_range  # before TD3Loss builds its value estimator
         super().__init__(actor_network, qvalue_network, action_spec=action_spec,
                          loss_function=loss_function, **td3_kwargs)
-        if lambda_im < 0 or lambda_label < 0:
-            raise ValueError(f"lambda_im and lambda_label must be >= 0, got {lambda_im} and {lambda_label}")
+        if lambda_im < 0 or lambda_label < 0 or lambda_residual < 0:
+            raise ValueError(f"lambda_im, lambda_label and lambda_residual must be >= 0, got {lambda_im}, "
+                             f"{lambda_label} and {lambda_residual}")
         # Not persistent: follows .to(device) without changing the checkpointed state_dict.
         self.register_buffer("action_weights", self._check_action_weights(action_weights), persistent=False)
         self.lambda_im = float(lambda_im)
         self.lambda_label = float(lambda_label)
+        self.lambda_residual = float(lambda_residual)
         self.critic_uses_controller_data = critic_uses_controller_data
         self.q_filter = q_filter
         self.normalize_q = normalize_q
@@ -277,8 +281,20 @@ class TD3BCLoss(TD3Loss):
                            self.data_weight(ctrl_batch))
             imitation = self.lambda_im * action_mse(actions[n_rl:], demo, weight, mask=mask,
                                                     dim_weights=self.action_weights)
+        imitation = imitation + self.residual_loss(actions[:n_rl])
         label = self.label_loss(rl_batch, actions[:n_rl])
         return loss, {"state_action_value_actor": q1.detach().unsqueeze(0)}, imitation, label
+
+    def residual_loss(self, actions: torch.Tensor) -> torch.Tensor:
+        """``lambda_residual · mean ‖π(s)‖²`` over the RL batch's actions ``[B, A]`` (0 when off).
+
+        For a policy that is a correction of a controller (``ControllerResidual``), 0 *is* the
+        controller's action, so this is TD3+BC's behaviour term with the controller as the behaviour:
+        the correction grows only where the critic's gain outweighs it."""
+        if self.lambda_residual == 0:
+            return torch.zeros((), device=self.max_action.device)
+        return self.lambda_residual * action_mse(actions, torch.zeros_like(actions), None,
+                                                 dim_weights=self.action_weights)
 
     def value_loss(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, dict]:
         """TD3's critic loss on the RL batch (plus the controller batch when configured)."""
@@ -296,6 +312,10 @@ class TD3BCLoss(TD3Loss):
         loss_actor, metadata_actor = TD3Loss.actor_loss(self, rl_batch)
         loss_actor = self._maybe_normalize_q(loss_actor, metadata_actor)
         loss_imitation = self.imitation_loss(tensordict) + self.label_loss(rl_batch)
+        if self.lambda_residual:
+            with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
+                actions = self.actor_network(rl_batch.select(*self.actor_network.in_keys, strict=False).clone(False))
+            loss_imitation = loss_imitation + self.residual_loss(actions.get(self.tensor_keys.action))
         loss_qvalue, metadata_value = self.value_loss(tensordict)
         tensordict.set(self.tensor_keys.priority, metadata_value.pop("td_error").detach().max(0)[0])
         return TensorDict(loss_actor=loss_actor, loss_qvalue=loss_qvalue, loss_imitation=loss_imitation,

@@ -251,7 +251,7 @@ def make_loss(cfg: TrainConfig, actor, critic, env) -> tuple[TD3BCLoss, SoftUpda
         loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, lambda_im=s.lambda_im,
                          critic_uses_controller_data=cfg.critic_uses_controller_data, q_filter=cfg.q_filter,
                          lambda_label=s.lambda_label, normalize_q=cfg.normalize_q, action_weights=cfg.action_weights,
-                         q_target_range=cfg.q_target_range,
+                         q_target_range=cfg.q_target_range, lambda_residual=cfg.residual_penalty,
                          imitate_successes=cfg.imitate_successes and cfg.uses_controller, deactivate_vmap=True)
     except ValueError as err:
         raise ConfigError(f"--action-weights: {err}") from None

@@ -122,6 +122,8 @@ class CompiledTD3Update:
             raise NotImplementedError("CompiledTD3Update computes TD(0) targets: use loss.make_value_estimator(gamma=...)")
         if not (loss.delay_actor and loss.delay_qvalue):
             raise NotImplementedError("CompiledTD3Update needs target networks (delay_actor=delay_qvalue=True)")
+        if loss.lambda_residual:
+            raise NotImplementedError("CompiledTD3Update does not compute the residual penalty (lambda_residual)")
         if loss.reduction != "mean":
             raise NotImplementedError(f"CompiledTD3Update reduces by the mean, the loss by {loss.reduction!r}")
         self.loss = loss

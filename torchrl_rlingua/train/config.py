@@ -96,6 +96,8 @@ class TrainConfig:
     """Critic updates per actor (and target) update."""
     learning_starts: int = 100
     """Env steps before the first update."""
+    residual_penalty: float = 0.0
+    """With ``residual_scale``: weight of mean ‖π(s)‖² in the actor's loss, the correction's distance from the controller (TD3+BC's behaviour term with the controller as the behaviour, so the correction grows only where the critic's gain outweighs it; with ``--normalize-q``, TD3+BC's α is 1 / this). 0: off."""
     actor_learning_starts: int = 0
     """Env steps before the actor's first update; the critics learn from ``learning_starts`` on (a critic burn-in, as residual RL's: the policy stays what it starts as until the critic has seen its returns)."""
     buffer_size: int = 1_000_000
@@ -369,6 +371,11 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     if cfg.ray_address is not None and cfg.backend != "ray":
         raise ConfigError("--ray-address needs --backend ray")
     _check(cfg.residual_scale >= 0, "residual_scale", ">= 0", cfg.residual_scale)
+    _check(cfg.residual_penalty >= 0, "residual_penalty", ">= 0", cfg.residual_penalty)
+    if cfg.residual_penalty and not cfg.residual:
+        raise ConfigError("--residual-penalty needs --residual-scale: it keeps a correction of the controller small")
+    if cfg.residual_penalty and cfg.compile:
+        raise ConfigError("--residual-penalty runs eager only: drop --compile")
     if cfg.residual and cfg.method != "td3":
         raise ConfigError(f"--residual-scale {cfg.residual_scale} needs --method td3: the controller acts at every step "
                           f"inside the env, so there is nothing to mix or imitate")
