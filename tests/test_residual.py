@@ -15,6 +15,7 @@ from torchrl_rlingua.envs import make_panda_env, make_task_env
 from torchrl_rlingua.evaluation import evaluate_policy
 from torchrl_rlingua.train import ConfigError, resolve, train
 from torchrl_rlingua.train.builders import make_env, make_networks
+from torchrl_rlingua.train.deviation import policy_against_controller
 from torchrl_rlingua.train.heldout import heldout_controller, heldout_rounds, heldout_success
 from torchrl_rlingua.train.learner import TD3Learner
 from torchrl_rlingua.train.run_dir import load_run
@@ -130,6 +131,10 @@ def test_a_residual_run_trains_measures_its_controller_and_evaluates_held_out(tm
     alone = ControllerModule(load_task_controller(TASK), plain.observation_layout, plain.action_layout)
     expected = [evaluate_policy(plain, alone, n, seed=s).success_rate * n for n, s in heldout_rounds(run, 4)]
     assert controller["success"] == pytest.approx(sum(expected) / 4)
+    # Where the executed action departs from the controller's: never by more than the scale.
+    for deviation in policy_against_controller(run, 2, ["live"]):
+        assert deviation.episodes == 2
+        assert max(deviation.gap_all) <= 0.3 + 1e-6
 
 
 def test_the_residual_penalty_is_the_mean_squared_correction_added_to_the_actor_loss():
