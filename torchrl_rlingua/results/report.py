@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import csv
 import statistics
+import textwrap
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -176,7 +177,11 @@ def draw(ax, title: str, series: list[Series], legend: bool = True, colors: Opti
         lambda x, _: f"{x / 1000:g}k" if abs(x) >= 1000 else f"{x:g}"))
     ax.grid(alpha=0.3)
     if legend:
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=7, frameon=False)  # never over a curve
+        handles, labels = ax.get_legend_handles_labels()
+        labels = ["\n".join(textwrap.wrap(label, 110)) for label in labels]
+        below = ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=7,
+                          frameon=False)  # never over a curve
+        below.set_in_layout(False)  # long labels must not squeeze the axes (plot() saves the legend with them)
 
 
 def plot(title: str, series: list[Series], out: Path) -> Path:
@@ -189,7 +194,8 @@ def plot(title: str, series: list[Series], out: Path) -> Path:
     draw(ax, title, series)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110, bbox_inches="tight")
+    legends = [a.get_legend() for a in fig.axes if a.get_legend() is not None]
+    fig.savefig(out, dpi=110, bbox_inches="tight", bbox_extra_artists=legends)
     plt.close(fig)
     return out
 

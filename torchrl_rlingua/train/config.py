@@ -194,7 +194,8 @@ class TrainConfig:
 #: Fields a preset may not set: they say which run this is, not how to train.
 #: Settings added after runs were saved, with the value that reproduces those runs: a run whose
 #: config.json predates one is read back (and resumed) as it ran.
-UNSAVED_BEFORE = {"sample_ahead": 1, "eval_target": False}
+UNSAVED_BEFORE = {"sample_ahead": 1, "eval_target": False, "residual_scale": 0.0, "residual_penalty": 0.0,
+                  "actor_learning_starts": 0}
 
 RUN_FIELDS = ("task", "preset", "seed", "out", "resume", "stop_after", "stop_at", "progress")
 
