@@ -82,6 +82,8 @@ class TrainConfig:
     """With ``schedule trust``: the lowest trust, so p and the imitation weights never fall below this share of the paper's schedule."""
     residual_scale: float = 0.0
     """Residual RL on the controller instead of imitating it (Silver et al. 2018; not in the paper): the env executes clamp(a_controller(s) + residual_scale · π(s)), so the policy learns a correction of at most this size per action dimension, starting from the controller's success (its output layer starts at 0; it also reads the controller's action). For tasks whose controller cannot be imitated closely enough. Needs ``--method td3`` (the controller then acts at every step, inside the env) and ``--her-ratio 0`` (the controller's action depends on the goal, so relabelled transitions are not the residual task's). 0: off."""
+    residual_penalty: float = 0.0
+    """With ``residual_scale``: weight of mean ‖π(s)‖² in the actor's loss, the correction's distance from the controller (TD3+BC's behaviour term with the controller as the behaviour, so the correction grows only where the critic's gain outweighs it; with ``--normalize-q``, TD3+BC's α is 1 / this). 0: off."""
 
     # -- TD3 ---------------------------------------------------------------------------------------
     gamma: float = 0.98
@@ -96,8 +98,6 @@ class TrainConfig:
     """Critic updates per actor (and target) update."""
     learning_starts: int = 100
     """Env steps before the first update."""
-    residual_penalty: float = 0.0
-    """With ``residual_scale``: weight of mean ‖π(s)‖² in the actor's loss, the correction's distance from the controller (TD3+BC's behaviour term with the controller as the behaviour, so the correction grows only where the critic's gain outweighs it; with ``--normalize-q``, TD3+BC's α is 1 / this). 0: off."""
     actor_learning_starts: int = 0
     """Env steps before the actor's first update; the critics learn from ``learning_starts`` on (a critic burn-in, as residual RL's: the policy stays what it starts as until the critic has seen its returns)."""
     buffer_size: int = 1_000_000
@@ -322,7 +322,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         _check(getattr(cfg, name) >= 1, name, ">= 1", getattr(cfg, name))
     for name in ("warmup_steps", "learning_starts", "actor_learning_starts"):
         _check(getattr(cfg, name) >= 0, name, ">= 0", getattr(cfg, name))
-    for name in ("lambda_im", "lambda_label", "exploration_noise"):
+    for name in ("lambda_im", "lambda_label", "exploration_noise", "residual_scale", "residual_penalty"):
         _check(getattr(cfg, name) >= 0, name, ">= 0", getattr(cfg, name))
     _check(0 <= cfg.p_llm <= 1, "p_llm", "in [0, 1]", cfg.p_llm)
     _check(0 < cfg.lambda_annl <= 1, "lambda_annl", "in (0, 1]", cfg.lambda_annl)
@@ -371,8 +371,6 @@ def validate(cfg: TrainConfig) -> TrainConfig:
                           f"the learner), got --backend {cfg.backend} --collectors {cfg.collectors}")
     if cfg.ray_address is not None and cfg.backend != "ray":
         raise ConfigError("--ray-address needs --backend ray")
-    _check(cfg.residual_scale >= 0, "residual_scale", ">= 0", cfg.residual_scale)
-    _check(cfg.residual_penalty >= 0, "residual_penalty", ">= 0", cfg.residual_penalty)
     if cfg.residual_penalty and not cfg.residual:
         raise ConfigError("--residual-penalty needs --residual-scale: it keeps a correction of the controller small")
     if cfg.residual_penalty and cfg.compile:

@@ -43,7 +43,7 @@ def policy_against_controller(run: Run, episodes: int = 20, weights: Optional[li
     """Play ``episodes`` held-out episodes per weight set (default: all of the run's) and compare with the controller."""
     env = run.make_env()
     actor, sets = run.load_actor(env)
-    controller = make_controller(run.config, env)
+    controller = None if run.config.residual else make_controller(run.config, env)  # a residual env runs its own
     out = []
     for name in weights or list(sets):
         if name not in sets:

@@ -90,6 +90,8 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         plain = B.make_env(cfg, residual=False) if cfg.residual else evaluator.env
         progress["controller_success"] = evaluator.controller_success(B.make_controller(cfg, plain),
                                                                       CONTROLLER_EVAL_ROUND, env=plain)
+        if plain is not evaluator.env:
+            plain.close()
     if competence is not None and "competence" not in progress:
         # Before the first batch: the mixer reads C(s) from the first step on.
         with evaluator.timed():
