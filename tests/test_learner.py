@@ -96,3 +96,17 @@ def test_a_run_saved_before_sample_ahead_resumes_with_one_sample_per_update(tmp_
     assert resolve({"out": str(run), "resume": True}).config.sample_ahead == 1
     assert resolve({"task": "PandaReach", "out": str(tmp_path / "new")}).config.sample_ahead == 64
     assert config_from_json(saved).sample_ahead == 1  # what `rlingua report` and `rlingua eval` read back
+
+
+def test_an_update_does_no_matmul_beyond_what_td3_needs():
+    """benchmarks/update_flops.py counts the real update's FLOPs; they must equal TD3's minimum for the
+    layers (the imitation batch and controller labels included), and the steps/s ceiling follows."""
+    from conftest import load_repo_script
+
+    script = load_repo_script("benchmarks/update_flops.py")
+    result = script.main(["--task", "PandaReach", "--preset", "paper", "--collect", "150", "--updates", "2",
+                          "--rounds", "1"])
+    assert result["gflop_per_update"] == pytest.approx(result["td3_minimum_gflop_per_update"], rel=0.01)
+    assert result["gflop_per_update"] > 0.5  # batch 256, [400, 300]: ~0.82 GFLOP
+    assert result["ceiling_steps_per_s"] == pytest.approx(
+        result["gemm_gflops"] / result["gflop_per_update"], rel=0.02)
