@@ -12,7 +12,8 @@ PyTorch TD3 update with the same networks and batch (no env, no replay buffer, n
 the compute floor a training loop cannot go below on this CPU. ``--collector`` also times collection alone: a stock
 ``torchrl.collectors.Collector`` with the exploration policy (bare, and writing each batch to a replay
 buffer) vs ``LLMMixedCollector`` (p = 0.25, routing into two HER buffers), and raw gymnasium stepping,
-alternating within one process, in wall-clock and in process-CPU time.
+taking turns batch by batch within one process, in wall-clock and in process-CPU time
+(``python benchmarks/speed.py --child collection --steps 1000 --rounds 12`` runs it alone).
 A ``--compile`` variant's rate includes compiling; ``<name>_excluding_compile_steps_per_s`` leaves
 that time out. The load average (``os.getloadavg``) before and after is recorded: on a shared
 machine, compare ratios from one invocation, not rates across invocations.
@@ -28,6 +29,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+import gymnasium as gym
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -58,7 +61,6 @@ def ours(steps: int, extra: list[str]) -> dict:
 
 def sb3(steps: int, extra: list[str]) -> float:
     """SB3's TD3+HER; ``extra`` = ``[threads]``: torch threads (ours train with ``--threads 1`` unless told)."""
-    import gymnasium as gym
     import numpy as np
     import panda_gym  # noqa: F401
     import torch
@@ -132,103 +134,135 @@ def floor(steps: int, extra: list[str]) -> dict:
             "threads": torch.get_num_threads()}
 
 
-def collection(steps: int, extra: list[str], rounds: int = 3) -> dict:
-    """Collection alone, alternating raw gymnasium / stock Collector (bare, and writing a replay buffer as
-    any training does) / LLMMixedCollector ``rounds`` times; wall-clock and process-CPU rates.
+def collection(steps: int, extra: list[str], rounds: int = 3, episodes: str = "fixed", p: float = 0.25) -> dict:
+    """Collection alone: raw gymnasium, a stock Collector (bare, and writing each batch to a replay buffer
+    as any training does) and LLMMixedCollector (routing into two HER buffers), interleaved
+    batch by batch in one process; rates in wall-clock and process-CPU time. ``p``: the controller's
+    probability per step (0.25: the paper's start; 0: the collector's fixed cost alone, the controller
+    never asked).
 
-    The CPU-time figures (``time.process_time``: this process's own compute) are the ones to compare
-    on a shared machine, where other processes change the wall-clock rates from round to round.
+    Each of the four collects ``rounds`` x ``steps`` env steps in batches of 50, and they take turns
+    after every batch, so the host's drift (±10 % from minute to minute on a shared machine) hits all
+    four alike: the overhead is the median over batches of each batch's cost ratio, reported with its
+    quartiles. The first batch of each (start-up) is left out. The CPU-time figures
+    (``time.process_time``: this process's own compute) are the ones to compare on a shared machine.
+
+    ``episodes="fixed"``: success does not end an episode (every episode runs panda-gym's 50 steps, as
+    Fetch's do), so every collector resets the env equally often and the comparison is the collectors'
+    own cost. ``"natural"``: PandaReach as it is, where an episode ends on success; the mixed collector's
+    controller then solves and ends ~4x more episodes than the untrained policy alone, and each extra
+    env reset is counted against it. The number of episodes of each is reported.
     """
 
-    import gymnasium as gym
     import panda_gym  # noqa: F401
     import torch
     from torchrl.collectors import Collector
     from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
     from torchrl_rlingua.collectors import DecayingBernoulliSelector, LLMMixedCollector
-    from torchrl_rlingua.controllers import ControllerModule
+    from torchrl_rlingua.controllers import ControllerModule, load_task_controller
     from torchrl_rlingua.data import GoalRelabel, GoalStore
-    from torchrl_rlingua.controllers import load_task_controller
     from torchrl_rlingua.envs import make_panda_env
+    from torchrl_rlingua.envs.builder import build_env
     from torchrl_rlingua.models import make_exploration_policy, make_td3_actor_critic
+    from torchrl_rlingua.tasks import get_task
 
     torch.set_num_threads(1)
-    task = "PandaReach"
-    make = functools.partial(make_panda_env, task)
+    task, batch = "PandaReach", 50
+    if episodes == "fixed":
+        make = functools.partial(build_env, _never_terminating(get_task(task)))
+    elif episodes == "natural":
+        make = functools.partial(make_panda_env, task)
+    else:
+        raise ValueError(f"episodes must be 'fixed' or 'natural', got {episodes!r}")
     env = make(seed=0)
     actor, _ = make_td3_actor_critic(env)
     policy = make_exploration_policy(actor, env.action_spec)
     controller = ControllerModule(load_task_controller(task), env.observation_layout, env.action_layout)
+    frames = (rounds * steps // batch + 1) * batch  # + the start-up batch
 
-    def clocks() -> tuple[float, float]:
-        return time.perf_counter(), time.process_time()
-
-    def rates(started: tuple[float, float]) -> tuple[float, float]:
-        wall, cpu = clocks()
-        return steps / (wall - started[0]), steps / (cpu - started[1])
-
-    def raw() -> tuple[float, float]:
+    def raw_batches():
         gym_env = gym.make(f"{task}-v3")
+        if episodes == "fixed":
+            gym_env = _NeverTerminates(gym_env)
         gym_env.reset(seed=0)
-        started = clocks()
-        for _ in range(steps):
-            _, _, term, trunc, _ = gym_env.step(gym_env.action_space.sample())
-            if term or trunc:
-                gym_env.reset()
-        return rates(started)
+        while True:
+            ends = 0
+            for _ in range(batch):
+                _, _, term, trunc, _ = gym_env.step(gym_env.action_space.sample())
+                if term or trunc:
+                    gym_env.reset()
+                    ends += 1
+            yield ends
 
-    def timed(collector, buffer=None) -> tuple[float, float]:
-        started = clocks()
-        for batch in collector:
+    def collected(collector, buffer=None):
+        for data in collector:
             if buffer is not None:
-                buffer.extend(batch.reshape(-1))
-        out = rates(started)
+                buffer.extend(data.reshape(-1))
+            yield int(data.get(("next", "done")).sum())
         collector.shutdown()
-        return out
 
-    def stock() -> tuple[float, float]:
-        return timed(Collector(make, policy, frames_per_batch=50, total_frames=steps))
-
-    def stock_with_buffer() -> tuple[float, float]:
-        return timed(Collector(make, policy, frames_per_batch=50, total_frames=steps),
-                     TensorDictReplayBuffer(storage=LazyTensorStorage(steps)))
-
-    def mixed() -> tuple[float, float]:
-        store = GoalStore(2 * steps, 3)
-        relabel = GoalRelabel(store, env.goal_reward_fn, env.goal_success_fn)
-        buffers = [TensorDictReplayBuffer(storage=LazyTensorStorage(steps), transform=relabel) for _ in range(2)]
-        return timed(LLMMixedCollector(make, policy, controller, DecayingBernoulliSelector(0.25, 1.0),
-                                       frames_per_batch=50, total_frames=steps, llm_buffer=buffers[0],
-                                       rl_buffer=buffers[1], goal_store=store))
-
-    runs = {"raw_gym": raw, "stock_collector": stock, "stock_collector_with_buffer": stock_with_buffer,
-            "mixed_collector": mixed}
+    store = GoalStore(2 * frames, 3)
+    relabel = GoalRelabel(store, env.goal_reward_fn, env.goal_success_fn)
+    two_buffers = [TensorDictReplayBuffer(storage=LazyTensorStorage(frames), transform=relabel) for _ in range(2)]
+    runs = {
+        "raw_gym": raw_batches(),
+        "stock_collector": collected(Collector(make, policy, frames_per_batch=batch, total_frames=frames)),
+        "stock_collector_with_buffer": collected(Collector(make, policy, frames_per_batch=batch, total_frames=frames),
+                                                 TensorDictReplayBuffer(storage=LazyTensorStorage(frames))),
+        "mixed_collector": collected(LLMMixedCollector(
+            make, policy, controller, DecayingBernoulliSelector(p, 1.0), frames_per_batch=batch,
+            total_frames=frames, llm_buffer=two_buffers[0], rl_buffer=two_buffers[1], goal_store=store)),
+    }
     wall = {name: [] for name in runs}
     cpu = {name: [] for name in runs}
-    for _ in range(rounds):
-        for name, fn in runs.items():
-            w, c = fn()
-            wall[name].append(w)
-            cpu[name].append(c)
-    out = {f"{k}_steps_per_s": statistics.median(v) for k, v in wall.items()}
-    out.update({f"{k}_cpu_steps_per_s": statistics.median(v) for k, v in cpu.items()})
-    for clock, suffix in (("", "_steps_per_s"), ("cpu_", "_cpu_steps_per_s")):
+    ended = dict.fromkeys(runs, 0)
+    for i in range(frames // batch):
+        for name, batches in runs.items():
+            w, c = time.perf_counter(), time.process_time()
+            n = next(batches)
+            w, c = time.perf_counter() - w, time.process_time() - c
+            if i:  # the first batch is start-up
+                wall[name].append(w)
+                cpu[name].append(c)
+                ended[name] += n
+    for batches in runs.values():
+        batches.close()
+    out = {f"{k}_steps_per_s": batch * len(v) / sum(v) for k, v in wall.items()}
+    out.update({f"{k}_cpu_steps_per_s": batch * len(v) / sum(v) for k, v in cpu.items()})
+    for clock, times in (("", wall), ("cpu_", cpu)):
         for base in ("stock_collector", "stock_collector_with_buffer"):
-            out[f"mixed_{clock}overhead_vs_{base.removeprefix('stock_collector').strip('_') or 'stock'}"] = (
-                out[base + suffix] / out["mixed_collector" + suffix] - 1)
-    # Paired per round (the host's speed drifts between rounds; the two runs of one round share it):
-    # the median over rounds of each round's overhead, and its quartiles.
-    for base in ("stock_collector", "stock_collector_with_buffer"):
-        per_round = [b / m - 1 for b, m in zip(cpu[base], cpu["mixed_collector"])]
-        name = base.removeprefix("stock_collector").strip("_") or "stock"
-        out[f"mixed_cpu_overhead_vs_{name}_paired_median"] = statistics.median(per_round)
-        out[f"mixed_cpu_overhead_vs_{name}_paired_quartiles"] = (
-            statistics.quantiles(per_round, n=4)[::2] if len(per_round) >= 2 else per_round * 2)
-    out["rounds"] = rounds
-    out["runs"] = wall
-    out["cpu_runs"] = cpu
+            name = base.removeprefix("stock_collector").strip("_") or "stock"
+            out[f"mixed_{clock}overhead_vs_{name}"] = sum(times["mixed_collector"]) / sum(times[base]) - 1
+            per_batch = [m / b - 1 for b, m in zip(times[base], times["mixed_collector"])]
+            out[f"mixed_{clock}overhead_vs_{name}_paired_median"] = statistics.median(per_batch)
+            out[f"mixed_{clock}overhead_vs_{name}_paired_quartiles"] = (
+                statistics.quantiles(per_batch, n=4)[::2] if len(per_batch) > 1 else per_batch * 2)
+    out["batches"] = len(cpu["mixed_collector"])
+    out["frames_per_batch"] = batch
+    out["episodes"] = episodes
+    out["p"] = p
+    out["episodes_ended"] = ended
+    out["cpu"] = cpu_description()
     return out
+
+
+class _NeverTerminates(gym.Wrapper):
+    """A gymnasium env whose episodes end only at the time limit (``terminated`` always False)."""
+
+    def step(self, action):
+        obs, reward, _, truncated, info = self.env.step(action)
+        return obs, reward, False, truncated, info
+
+
+def _never_terminating(spec):
+    """``spec`` with episodes that end only at the time limit (see :class:`_NeverTerminates`)."""
+    import dataclasses
+
+    def make_gym_env(seed=None, **kwargs):
+        return _NeverTerminates(spec.gym_env(seed=seed, **kwargs))
+
+    return dataclasses.replace(spec, make_gym_env=make_gym_env, terminates_on_success=False)
 
 
 def cpu_description() -> dict:
@@ -247,8 +281,10 @@ def cpu_description() -> dict:
             "native_bf16": cpu_has_native_bf16(), "threads": torch.get_num_threads()}
 
 
-def in_subprocess(which: str, steps: int, extra: list[str], rounds: int = 3):
-    cmd = [sys.executable, __file__, "--child", which, "--steps", str(steps), "--rounds", str(rounds), "--", *extra]
+def in_subprocess(which: str, steps: int, extra: list[str], rounds: int = 3, episodes: str = "fixed",
+                  p: float = 0.25):
+    cmd = [sys.executable, __file__, "--child", which, "--steps", str(steps), "--rounds", str(rounds),
+           "--episodes", episodes, "--p", str(p), "--", *extra]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=this_checkout_first())
     if proc.returncode != 0:
         raise RuntimeError(f"{which} failed:\n{proc.stderr[-3000:]}")
@@ -265,7 +301,15 @@ def main(argv=None) -> None:
     p.add_argument("--floor", action="store_true", help="also time a bare PyTorch TD3 update (compute floor)")
     p.add_argument("--collector", action="store_true", help="also time collection alone")
     p.add_argument("--rounds", type=int, default=3,
-                   help="collection alone: alternating rounds of --steps steps each (paired medians over rounds)")
+                   help="collection alone: each collector runs --rounds x --steps env steps, the four taking turns "
+                        "batch by batch (paired medians over batches)")
+    p.add_argument("--episodes", choices=("fixed", "natural"), default="fixed",
+                   help="collection alone: 'fixed' (default): success does not end an episode, so every collector "
+                        "resets as often; 'natural': PandaReach as it is, where the mixed collector's controller "
+                        "ends more episodes early and pays for the extra resets")
+    p.add_argument("--p", type=float, default=0.25,
+                   help="collection alone: the mixed collector's probability of the controller per step (0.25, "
+                        "the paper's start; 0: its fixed cost alone)")
     p.add_argument("--sb3-threads", type=int, nargs="+", default=[1], metavar="N",
                    help="torch threads of SB3's runs, one SB3 entry per value (default 1, as ours: rlingua train "
                         "--threads 1); the first is 'sb3', the others 'sb3_threadsN'")
@@ -274,7 +318,8 @@ def main(argv=None) -> None:
     args = p.parse_args(argv)
     extra = [a for a in args.extra if a != "--"]
     if args.child:
-        child = {"ours": ours, "sb3": sb3, "collection": functools.partial(collection, rounds=args.rounds),
+        child = {"ours": ours, "sb3": sb3,
+                 "collection": functools.partial(collection, rounds=args.rounds, episodes=args.episodes, p=args.p),
                  "floor": floor}[args.child]
         print(json.dumps(child(args.steps, extra)))
         return
@@ -308,7 +353,8 @@ def main(argv=None) -> None:
     if args.floor:
         report["floor"] = in_subprocess("floor", 300, [])
     if args.collector:
-        report["collection"] = in_subprocess("collection", args.steps, [], rounds=args.rounds)
+        report["collection"] = in_subprocess("collection", args.steps, [], rounds=args.rounds, episodes=args.episodes,
+                                             p=args.p)
     print(json.dumps(report, indent=2))
 
 

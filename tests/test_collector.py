@@ -228,20 +228,79 @@ def test_the_collectors_policy_matches_a_td_sequential_and_loads_its_state():
     (collector checkpoints written before it still load), and the controller leaves the batch unchanged."""
     from tensordict.nn import TensorDictSequential
 
-    collector, _, _, _, env = build(0.5)
+    collector, _, _, actor, env = build(0.5)
     seq = TensorDictSequential(*collector.policy.module)
     assert list(seq.state_dict()) == list(collector.policy.state_dict())
     collector.policy.load_state_dict(seq.state_dict())
     assert collector.policy.in_keys == seq.in_keys and collector.policy.out_keys == seq.out_keys
-    td = env.rollout(5).reshape(-1).exclude("next", "action")
+    torch.manual_seed(0)
+    td = env.rollout(40, break_when_any_done=False).reshape(-1).exclude("next", "action")
+    controller_action, ok = collector.controller.actions(td)
     with set_exploration_type(ExplorationType.RANDOM):
-        frames = collector.selector.frames.clone()
-        torch.manual_seed(3)
-        want = seq(td.clone())
-        collector.selector.frames.copy_(frames)
-        torch.manual_seed(3)
         got = collector.policy(td.clone())
-    assert (got == want).all() and got["from_controller"].any() and not got["from_controller"].all()
+        # The actor alone: its actions are the exploration policy's before the noise.
+        noiseless = type(collector.policy)(actor, collector.mixer)(td.clone())
+    with torch.no_grad():
+        actor_action = actor(td.clone())["action"]
+    flags = got["from_controller"].squeeze(-1)
+    assert flags.any() and not flags.all() and ok.all() and not got["controller_failed"].any()
+    torch.testing.assert_close(got["action"][flags], controller_action[flags])
+    noise = got["action"][~flags] - actor_action[~flags]
+    assert 0.03 < noise.std() < 0.3  # the policy's own steps carry its exploration noise
+    on = noiseless["from_controller"].squeeze(-1)
+    torch.testing.assert_close(noiseless["action"][on], controller_action[on])
+    torch.testing.assert_close(noiseless["action"][~on], actor_action[~on])
     before = td.clone()
     action, ok = collector.controller.actions(td)
-    assert action.shape == (5, 3) and ok.all() and (td == before).all() and set(td.keys()) == set(before.keys())
+    assert action.shape == (40, 3) and ok.all() and (td == before).all() and set(td.keys()) == set(before.keys())
+
+
+class CountingPolicy(torch.nn.Module):
+    def __init__(self, policy):
+        super().__init__()
+        self.policy, self.calls = policy, 0
+        self.in_keys, self.out_keys = policy.in_keys, policy.out_keys
+
+    def forward(self, td):
+        self.calls += 1
+        return self.policy(td)
+
+
+@pytest.mark.parametrize("p0, controller_fails, policy_runs", [(1.0, False, False), (1.0, True, True), (0.0, False, True)])
+def test_the_policy_runs_only_where_its_action_is_used(p0, controller_fails, policy_runs):
+    """A step the controller takes alone skips the policy, unless the controller fails there and the policy's
+    action stands in; a policy that writes more than the action always runs."""
+    from torchrl_rlingua.collectors import ControllerMixer
+    from torchrl_rlingua.collectors.mixed import PolicyThenMixer
+
+    env = make_reach(seed=0)
+    _, _, policy = make_small_policy(env)
+    reach = PANDA_CONTROLLERS["PandaReach"]
+
+    def failing(gripper_position, target_position):
+        return [float("nan")] * 3
+
+    controller = ControllerModule(failing if controller_fails else reach, env.observation_layout, env.action_layout)
+    counting = CountingPolicy(policy)
+    both = PolicyThenMixer(counting, ControllerMixer(controller, DecayingBernoulliSelector(p0, 1.0)))
+    assert both.skips_unused_policy_steps
+    td = env.reset()
+    with set_exploration_type(ExplorationType.RANDOM):
+        out = both(td.clone())
+    assert counting.calls == int(policy_runs)
+    assert bool(out["from_controller"].all()) == (p0 == 1.0 and not controller_fails)
+    assert bool(out["controller_failed"].all()) == (p0 == 1.0 and controller_fails)
+    assert out["action"].shape == (3,) and torch.isfinite(out["action"]).all()
+
+    class WritesMore(CountingPolicy):
+        def forward(self, td):
+            return super().forward(td).set("loc", td["action"].clone())
+
+    wider = WritesMore(policy)
+    wider.out_keys = [*policy.out_keys, "loc"]
+    both = PolicyThenMixer(wider, ControllerMixer(ControllerModule(reach, env.observation_layout, env.action_layout),
+                                                  DecayingBernoulliSelector(1.0, 1.0)))
+    assert not both.skips_unused_policy_steps
+    with set_exploration_type(ExplorationType.RANDOM):
+        out = both(td.clone())
+    assert wider.calls == 1 and "loc" in out.keys() and out["from_controller"].all()

@@ -52,3 +52,19 @@ def test_warmup_gives_the_controller_every_step_then_decays_from_p0():
 def test_bad_config_is_refused(kwargs):
     with pytest.raises(ValueError):
         DecayingBernoulliSelector(**kwargs)
+
+
+def test_per_step_draws_follow_p_and_the_seed():
+    sel = DecayingBernoulliSelector(0.3, 1.0)
+    draws = [d for _ in range(5_000) for d in sel.draws(4)]
+    assert all(isinstance(d, bool) for d in draws[:10])
+    assert abs(sum(draws) / len(draws) - 0.3) < 4 * math.sqrt(0.3 * 0.7 / len(draws))
+    # Reseeding decides the draws, even with uniforms drawn ahead.
+    torch.manual_seed(0)
+    first = [sel.draws(1)[0] for _ in range(300)]
+    torch.manual_seed(0)
+    assert [sel.draws(1)[0] for _ in range(300)] == first
+    torch.manual_seed(1)
+    assert [sel.draws(1)[0] for _ in range(300)] != first
+    assert sel.draws(3) != [] and DecayingBernoulliSelector(0.0, 1.0).draws(3) == [False] * 3
+    assert DecayingBernoulliSelector(0.25, 0.99, warmup_frames=5).draws(2) == [True, True]

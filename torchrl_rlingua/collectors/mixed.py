@@ -36,16 +36,25 @@ def _allow_slow_ray_workers() -> None:
 class PolicyThenMixer(TensorDictModuleBase):
     """``mixer(policy(td))``: what ``TensorDictSequential(policy, mixer)`` computes, without its per-call key
     checks (~40 µs per env step). The two modules sit in ``module`` as ``0`` and ``1``, as in
-    ``TensorDictSequential``, so state dicts and collector checkpoints keep their keys."""
+    ``TensorDictSequential``, so state dicts and collector checkpoints keep their keys.
+
+    When the policy writes nothing but the action (an actor and its exploration noise), the mixer draws
+    first and the policy runs only on steps where some env acts with it (:meth:`ControllerMixer.mix`):
+    on a step the controller takes alone, the policy's action would be discarded. Steps the policy
+    takes, and what is written, are the same as ``mixer(policy(td))``; only the random stream differs.
+    """
 
     def __init__(self, policy: TensorDictModuleBase, mixer: ControllerMixer):
         super().__init__()
         self.module = nn.ModuleList([policy, mixer])
         self.in_keys = list(dict.fromkeys([*policy.in_keys, *(k for k in mixer.in_keys if k not in policy.out_keys)]))
         self.out_keys = list(dict.fromkeys([*policy.out_keys, *mixer.out_keys]))
+        self.skips_unused_policy_steps = set(policy.out_keys) <= {mixer.action_key}
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         policy, mixer = self.module
+        if self.skips_unused_policy_steps:
+            return mixer.mix(tensordict, policy)
         return mixer(policy(tensordict))
 
 

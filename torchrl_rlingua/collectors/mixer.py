@@ -9,6 +9,8 @@ from torchrl.envs.utils import ExplorationType, exploration_type
 from ..controllers.module import ControllerModule
 from .selector import DecayingBernoulliSelector
 
+_COLLECTING = (ExplorationType.RANDOM, None)
+
 
 class ControllerMixer(TensorDictModuleBase):
     """Put this after the exploration policy: it swaps in controller actions and flags them.
@@ -77,28 +79,42 @@ class ControllerMixer(TensorDictModuleBase):
                          + (list(competence.out_keys) if competence is not None else []))
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return self.mix(tensordict)
+
+    def mix(self, tensordict: TensorDictBase, policy: TensorDictModuleBase | None = None) -> TensorDictBase:
+        """:meth:`forward`; with ``policy`` (not yet run on ``tensordict``; it must write nothing but the
+        action), the policy runs only if some env of the batch acts with it: where the controller acts
+        on every env and none of its actions failed, the policy's action would be thrown away."""
         batch = tensordict.batch_size
-        if exploration_type() not in (ExplorationType.RANDOM, None):
-            no = torch.zeros(*batch, 1, dtype=torch.bool, device=tensordict.device)
-            tensordict.set(self.flag_key, no)
-            tensordict.set(self.failed_key, no)
+        if exploration_type() not in _COLLECTING:
+            if policy is not None:
+                policy(tensordict)
+            tensordict.set(self.flag_key, torch.zeros(*batch, 1, dtype=torch.bool, device=tensordict.device))
+            tensordict.set(self.failed_key, torch.zeros(*batch, 1, dtype=torch.bool, device=tensordict.device))
             return tensordict
-        use = self._draw(tensordict)
-        if self.competence is not None:
-            competence = self.competence(tensordict).get(self.competence.out_keys[0])
-            use = use & (torch.rand_like(competence) < competence)
+        use, some, every = self._draw(tensordict)
         controller = self.controller
-        if use.any() or controller.stateful or self.label_key:
+        if some or controller.stateful or self.label_key:
             ctrl_action, ok = controller.actions(tensordict)  # reads the in_keys only: no copy of the batch
             failed = ~ok
-            use = use & ok
-            policy_action = tensordict.get(self.action_key)
-            ctrl_action = ctrl_action.to(policy_action.dtype)
-            tensordict.set(self.action_key, torch.where(use, ctrl_action, policy_action))
+            if some and not bool(ok.all()):
+                use = use & ok
+                every = bool(use.all())
+                some = bool(use.any())
+            if policy is not None and not every:
+                policy(tensordict)
+                policy = None
+            if every and policy is not None:  # the policy did not run: its action is not needed anywhere
+                tensordict.set(self.action_key, ctrl_action)
+            elif some:
+                policy_action = tensordict.get(self.action_key)
+                tensordict.set(self.action_key, torch.where(use, ctrl_action.to(policy_action.dtype), policy_action))
             if self.label_key:
                 tensordict.set(self.label_key, ctrl_action)
                 tensordict.set(self.label_ok_key, ok)
         else:
+            if policy is not None:
+                policy(tensordict)
             failed = torch.zeros_like(use)  # nothing was asked
         tensordict.set(self.flag_key, use)
         tensordict.set(self.failed_key, failed)
@@ -106,17 +122,32 @@ class ControllerMixer(TensorDictModuleBase):
             self.selector.step(batch.numel())
         return tensordict
 
-    def _draw(self, tensordict: TensorDictBase) -> torch.Tensor:
-        draw = self.selector.sample((*tensordict.batch_size, 1), device=tensordict.device)
-        if not self.per_episode:
-            return draw
-        starts = tensordict.get(self.init_key, None)
-        if starts is None:
-            raise KeyError(f"per-episode mixing needs {self.init_key!r} marking each episode's first step: "
-                           f"append torchrl.envs.InitTracker() to the env")
-        if self._episode_draw is None or self._episode_draw.shape != draw.shape:
-            # The first call (or a new batch shape): every env starts a fresh episode draw.
-            self._episode_draw = draw
-        else:
-            self._episode_draw = torch.where(starts.reshape(draw.shape), draw, self._episode_draw)
-        return self._episode_draw.clone()
+    def _draw(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, bool, bool]:
+        """Where the controller is to act: ``bool[*B, 1]``, and whether it does anywhere / everywhere."""
+        shape = (*tensordict.batch_size, 1)
+        if not self.per_episode and self.competence is None:
+            flags = self.selector.draws(tensordict.batch_size.numel())
+            some, every = any(flags), all(flags)
+            device = tensordict.device
+            on = {} if device is None or device.type == "cpu" else {"device": device}  # 2x cheaper without
+            if every or not some:  # every step with one env: a fill is 3x cheaper than a tensor of a list
+                use = (torch.ones if every else torch.zeros)(shape, dtype=torch.bool, **on)
+            else:
+                use = torch.tensor(flags, dtype=torch.bool, **on).reshape(shape)
+            return use, some, every
+        draw = self.selector.sample(shape, device=tensordict.device)
+        if self.per_episode:
+            starts = tensordict.get(self.init_key, None)
+            if starts is None:
+                raise KeyError(f"per-episode mixing needs {self.init_key!r} marking each episode's first step: "
+                               f"append torchrl.envs.InitTracker() to the env")
+            if self._episode_draw is None or self._episode_draw.shape != draw.shape:
+                # The first call (or a new batch shape): every env starts a fresh episode draw.
+                self._episode_draw = draw
+            else:
+                self._episode_draw = torch.where(starts.reshape(draw.shape), draw, self._episode_draw)
+            draw = self._episode_draw.clone()
+        if self.competence is not None:
+            competence = self.competence(tensordict).get(self.competence.out_keys[0])
+            draw = draw & (torch.rand_like(competence) < competence)
+        return draw, bool(draw.any()), bool(draw.all())

@@ -77,6 +77,17 @@ class DecayingBernoulliSelector(nn.Module):
         # One in-place op: half the cost of ``torch.rand(shape) < p`` at the batch sizes of a collector.
         return torch.empty(shape, dtype=torch.bool, device=device).bernoulli_(self.p)
 
+    def draws(self, n: int) -> list[bool]:
+        """``n`` draws as Python bools, each True with probability :attr:`p` (uniforms from torch's global
+        generator): :meth:`sample` for a collector's per-step path, where a bool tensor would then
+        have to be asked whether any of it is True. At p = 0 or 1 nothing is drawn."""
+        p = self.p
+        if p <= 0.0:
+            return [False] * n
+        if p >= 1.0:
+            return [True] * n
+        return [u < p for u in torch.rand(n, dtype=torch.float64).tolist()]
+
     def extra_repr(self) -> str:
         warmup = f", warmup_frames={self.warmup_frames}" if self.warmup_frames else ""
         return (f"p0={float(self.p0)}, decay={float(self.decay)}, p_min={float(self.p_min)}{warmup}, "
