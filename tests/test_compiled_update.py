@@ -67,6 +67,22 @@ def test_same_losses_and_gradients_as_the_eager_loss_inductor(env):
     for call in range(3):  # warm-up (uncompiled functions), compiled, compiled again
         assert_same(loss, loss, compiled, td, seed=call)
     assert compiled.compiled_calls == 4 and compiled.fallbacks == 0
+    assert saved_dtypes(compiled, td) == {torch.float32}  # no boolean ReLU masks (RecomputeBoolMasks)
+    assert compiled.compiled_calls == 6 and counters["stats"]["unique_graphs"] == 2
+
+
+def saved_dtypes(compiled, td) -> set:
+    """The dtypes of the tensors that both compiled losses save for their backward pass."""
+    dtypes = set()
+
+    def pack(tensor):
+        dtypes.add(tensor.dtype)
+        return tensor
+
+    with torch.autograd.graph.saved_tensors_hooks(pack, lambda tensor: tensor):
+        compiled.value_loss(td)
+        compiled.actor_loss(td)
+    return dtypes
 
 
 @pytest.mark.parametrize("options", [

@@ -21,6 +21,13 @@ so a seeded compiled run draws the same random numbers as the eager one.
 Like TorchRL's ``compile_with_warmup`` (sota-implementations/td3), the first ``warmup`` calls of
 each function run uncompiled. Expect little from compiling on a CPU: the matmuls are the same
 oneDNN/MKL kernels, what goes is the Python around them (see ``README.md``, "Compiled update").
+
+Inductor compiles with :class:`RecomputeBoolMasks` as its partitioner: no boolean tensor is saved
+for the backward pass. Left to itself, the partitioner saves the critic's ReLU masks (``x <= 0``,
+one byte per element) in the actor's graph, where the critic's weights need no gradient. Inductor's
+AVX2 code writes such masks about 30× slower than it writes floats (on the AMD EPYC, 1.6 ms for a
+[256, 400] mask against 51 µs for a ReLU), which made the compiled actor step 1.7× slower than the
+eager one (15.2 ms against 9.0 ms; ``benchmarks/bool_mask_kernels.py``, docs/speed.md).
 """
 from __future__ import annotations
 
@@ -29,7 +36,10 @@ from typing import Callable, Optional
 
 import torch
 from tensordict import TensorDictBase
+from torch._functorch.partitioners import min_cut_rematerialization_partition
+from torch._inductor.custom_graph_pass import CustomPartitionerFn
 from torch.func import functional_call
+from torch.utils.checkpoint import CheckpointPolicy
 from torchrl.objectives.utils import distance_loss
 from torchrl.objectives.value import TD0Estimator
 
@@ -46,6 +56,27 @@ def _module_params(params: TensorDictBase) -> dict[str, torch.Tensor]:
             raise NotImplementedError(f"CompiledTD3Update needs TensorDictModule networks, found parameter {key}")
         out[".".join(key[1:])] = value
     return out
+
+
+class RecomputeBoolMasks(CustomPartitionerFn):
+    """Inductor's min-cut partitioner with every boolean-valued op recomputed in the backward pass,
+    so that only float tensors are saved between the forward and backward graphs.
+
+    The masks are then rebuilt inside the fused backward kernels from the float activations they
+    come from (a ReLU's output), which the backward saves instead: 4 bytes per element instead of 1,
+    no extra kernel. Installed by :class:`CompiledTD3Update` as ``torch.compile(options=
+    {"custom_partitioner_fn": RecomputeBoolMasks()})``; see the module's docstring for why.
+    """
+
+    def __call__(self, gm, joint_inputs, **kwargs):
+        for node in gm.graph.nodes:
+            value = node.meta.get("val")
+            if node.op == "call_function" and isinstance(value, torch.Tensor) and value.dtype == torch.bool:
+                node.meta["recompute"] = CheckpointPolicy.MUST_RECOMPUTE
+        return min_cut_rematerialization_partition(gm, joint_inputs, **kwargs)
+
+    def uuid(self):
+        return "torchrl_rlingua.RecomputeBoolMasks.v1"
 
 
 class _Warm:
@@ -111,7 +142,8 @@ class CompiledTD3Update:
     Args:
         loss: the loss (after ``make_value_estimator`` and ``.to(device)``), with TD0 targets.
         warmup: uncompiled calls of each function before compiling (TorchRL's compile_with_warmup).
-        **compile_kwargs: for :func:`torch.compile` (default ``fullgraph=True``, ``dynamic=False``).
+        **compile_kwargs: for :func:`torch.compile` (default ``fullgraph=True``, ``dynamic=False``, and
+            with inductor ``options={"custom_partitioner_fn": RecomputeBoolMasks()}``).
 
     Raises:
         NotImplementedError: a loss configuration the compiled functions do not reproduce.
@@ -142,6 +174,8 @@ class CompiledTD3Update:
         #: Seconds of the updates that compiled (measured by TD3Learner; the warm-up ones included).
         self.compile_seconds = 0.0
         options = {"fullgraph": True, "dynamic": False, **compile_kwargs}
+        if options.get("backend", "inductor") == "inductor":
+            options["options"] = {"custom_partitioner_fn": RecomputeBoolMasks(), **options.get("options", {})}
         actor, critic = loss.actor_network.module, loss.qvalue_network.module
         self._value = _Warm(functools.partial(
             _value_loss, actor, critic, self._critic_in.index(keys.action), loss.num_qvalue_nets, float(loss.policy_noise),
