@@ -125,7 +125,7 @@ class TrainConfig:
     precision: Literal["fp32", "bf16"] = "fp32"
     """bf16: hidden layers under bfloat16 autocast (faster on CPUs with AMX; several times slower without)."""
     compile: bool = False
-    """Compute the critic and actor losses with torch.compile-d functions of the same parameters (same values and gradients; optimisers, target updates and checkpoints unchanged, so a run may resume either way). Compiling takes ~1 min at the first updates; on a CPU it saves little (README, "Compiled update")."""
+    """Compute the critic and actor losses with torch.compile-d functions of the same parameters (same values and gradients; optimisers, target updates and checkpoints unchanged, so a run may resume either way). Compiling takes ~1 min at the first updates; on the AVX2 EPYC it saved 13–22 percent of an update (docs/speed.md)."""
 
     # -- collection --------------------------------------------------------------------------------
     backend: Literal["direct", "process", "ray"] = "direct"
