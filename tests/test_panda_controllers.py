@@ -92,6 +92,21 @@ def test_raising_controller_is_recorded_not_raised():
     assert "controller errors in 3 episode(s)" in report.summary()
 
 
+def test_cli_reports_a_controller_files_error_in_one_line_quoting_its_code(tmp_path, capsys):
+    from torchrl_rlingua.controllers.evaluate import main
+
+    path = tmp_path / "index_bug.py"
+    path.write_text("import numpy as np\ndef controller(gripper_position, target_position):\n"
+                    "    return target_position[5]\n")
+    main(["PandaReach", "--controller", str(path), "--episodes", "2"])
+    out = capsys.readouterr().out
+    assert "Traceback" not in out
+    line = next(ln for ln in out.splitlines() if ln.startswith("controller errors in 2 episode(s)"))
+    assert "IndexError" in line and "(at line 3: return target_position[5])" in line, out
+    main(["PandaReach", "--controller", str(path), "--episodes", "1", "--traceback"])
+    assert "Traceback (most recent call last)" in capsys.readouterr().out
+
+
 def test_nan_and_wrong_shape_actions_are_failures():
     nan = evaluate_controller("PandaPush", lambda gripper_position: np.full(3, np.nan), episodes=2)
     assert nan.success_rate == 0.0 and nan.controller_errors == 2

@@ -31,6 +31,7 @@ from typing import Callable, Optional, Protocol
 
 import numpy as np
 
+from ..sandbox.errors import controller_error_summary
 from ..tasks import TaskSpec, get_task
 
 __all__ = ["ControllerReport", "EpisodeTracker", "RandomController", "evaluate_controller", "run_controller_episodes"]
@@ -57,6 +58,8 @@ class ControllerReport:
         controller_errors: episodes cut short because the controller raised or returned a bad
             action (wrong shape, non-finite values).
         first_error: text (traceback or message) of the first such error, else ``None``.
+        controller_source: the controller's code where it has one (a file or LLM reply), so that
+            :meth:`summary` can quote the line an error points at.
         error_episodes: indices of those episodes.
         failure_notes: one line per failed episode (seed and final distances), for replaying.
         success_at: the convention ``successes`` follow (``"ever"`` or ``"final"``).
@@ -74,6 +77,7 @@ class ControllerReport:
     diagnostics: dict = field(default_factory=dict)
     controller_errors: int = 0
     first_error: Optional[str] = None
+    controller_source: Optional[str] = None
     error_episodes: list = field(default_factory=list)
     failure_notes: list = field(default_factory=list)
     success_at: str = "ever"
@@ -106,11 +110,8 @@ class ControllerReport:
             more = len(self.failure_notes) - max_failures
             lines.append(f"failures: {shown}" + (f"; ... {more} more" if more > 0 else ""))
         if self.controller_errors:
-            first = (self.first_error or "").strip().splitlines()
-            lines.append(
-                f"controller errors in {self.controller_errors} episode(s); first: "
-                + (first[-1] if first else "?")
-            )
+            first = controller_error_summary(self.first_error, self.controller_source)
+            lines.append(f"controller errors in {self.controller_errors} episode(s); first: {first or '?'}")
         return "\n".join(lines)
 
 
@@ -249,7 +250,8 @@ def run_controller_episodes(task: str, env, observation_layout, action_layout, c
         task=task, episodes=len(successes), success_rate=float(sum(successes)) / n,
         mean_episode_length=float(np.mean(lengths)) if lengths else 0.0, successes=successes,
         episode_lengths=lengths, seeds=seeds, diagnostics=diagnostics, controller_errors=errors,
-        first_error=first_error, error_episodes=error_episodes, failure_notes=notes, success_at=success_at,
+        first_error=first_error, controller_source=getattr(controller, "source", None) if first_error else None,
+        error_episodes=error_episodes, failure_notes=notes, success_at=success_at,
         ever_successes=ever_successes,
     )
 
@@ -320,6 +322,9 @@ def main(argv=None, prog=None) -> None:
     which.add_argument("--controller", default=None, help="a controller .py file (loaded sandboxed)")
     which.add_argument("--variant", default=None, help="a shipped controller variant (default: the polished one)")
     which.add_argument("--random", action="store_true", help="uniform random actions instead of a controller")
+    parser.add_argument("--traceback", action="store_true",
+                        help="also print the first controller error's whole traceback (the summary gives its last "
+                             "line and the line of controller code it points at)")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
@@ -332,7 +337,7 @@ def main(argv=None, prog=None) -> None:
     report = evaluate_controller(spec, controller, episodes=args.episodes, seed=args.seed, max_steps=args.max_steps,
                                  action_noise=args.action_noise)
     print(report.summary())
-    if report.first_error:
+    if report.first_error and args.traceback:
         print("first controller error:\n" + report.first_error)
 
 

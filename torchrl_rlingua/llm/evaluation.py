@@ -11,7 +11,6 @@ module-level ``phase``) the phase; from that it works out where failed episodes 
 from __future__ import annotations
 
 import inspect
-import re
 import time
 import traceback
 from collections import Counter
@@ -21,27 +20,11 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..controllers.diagnostics import is_place_name
+from ..sandbox.errors import controller_error_summary
 from .tasks import PromptTask
 
 __all__ = ["DryRunReport", "dry_run", "CandidateResult", "evaluate_candidate", "controller_error_summary",
            "sample_observations"]
-
-_CODE_FRAME = re.compile(r'File "<llm-controller>", line (\d+)')
-
-
-def controller_error_summary(text: Optional[str], source: Optional[str] = None) -> str:
-    """Last line of a traceback plus the controller line it points at: ``"ZeroDivisionError: ... (line 7: x = a / b)"``."""
-    if not text:
-        return ""
-    lines = [ln for ln in text.strip().splitlines() if ln.strip()]
-    last = lines[-1].strip() if lines else text.strip()
-    frames = _CODE_FRAME.findall(text)
-    if frames and source:
-        n = int(frames[-1])
-        src = source.splitlines()
-        if 0 < n <= len(src):
-            return f"{last} (at line {n}: {src[n - 1].strip()})"
-    return last
 
 
 def _wanted(fn: Callable, names) -> Optional[list]:

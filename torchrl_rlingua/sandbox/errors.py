@@ -8,16 +8,34 @@ never echoes the refused file's content (the offending line stays available as
 """
 from __future__ import annotations
 
+import re
 from typing import Optional, Sequence
 
 __all__ = ["Violation", "UnsafeCodeError", "ControllerTimeoutError", "SandboxResourceError", "SandboxIsolationError",
            "MAX_ERROR_CHARS", "bounded_text", "bounded_repr", "describe_exception", "exception_from_description",
-           "CODE_FILENAME"]
+           "CODE_FILENAME", "controller_error_summary"]
 
 #: the longest message of an exception that reaches the host from controller code
 MAX_ERROR_CHARS = 1500
 #: the file name controller code is compiled under (tracebacks and messages point at it)
 CODE_FILENAME = "<llm-controller>"
+_CODE_FRAME = re.compile(r'File "' + re.escape(CODE_FILENAME) + r'", line (\d+)')
+
+
+def controller_error_summary(text: Optional[str], source: Optional[str] = None) -> str:
+    """One line for a controller's error (its traceback or message): the last line, plus the line of
+    controller code it points at when ``source`` is given: ``"ZeroDivisionError: ... (at line 7: x = a / b)"``."""
+    if not text:
+        return ""
+    lines = [ln for ln in text.strip().splitlines() if ln.strip()]
+    last = lines[-1].strip() if lines else text.strip()
+    frames = _CODE_FRAME.findall(text)
+    if frames and source:
+        n = int(frames[-1])
+        src = source.splitlines()
+        if 0 < n <= len(src):
+            return f"{last} (at line {n}: {src[n - 1].strip()})"
+    return last
 
 
 def bounded_text(text: str, limit: int = 200) -> str:
