@@ -92,6 +92,17 @@ def test_a_preset_file_of_ones_own(tmp_path):
     path.write_text("lambda_imm = 4\n")
     with pytest.raises(ConfigError, match="'lambda_imm', which is not a setting"):
         resolve({"task": "PandaPush", "preset": str(path)})
+    # top-level keys hold for every task, the task's own section goes on top of them
+    path.write_text('batch_size = 32\nlambda_im = 2.0\n[PandaPush]\nlambda_im = 3.0\n[PandaReach]\nbatch_size = 16\n')
+    config = resolve({"task": "PandaPush", "preset": str(path)}).config
+    assert (config.batch_size, config.lambda_im) == (32, 3.0)
+    # a section that names no task, or a bad value in another task's section, is reported, never skipped
+    path.write_text('[default]\nlambda_im = 3.0\n')
+    with pytest.raises(ConfigError, match=r"has a section \[default\], which is not a registered task"):
+        resolve({"task": "PandaPush", "preset": str(path)})
+    path.write_text('[PandaPush]\nlambda_im = 3.0\n[PandaReach]\ntotal_steps = "x"\n')
+    with pytest.raises(ConfigError, match=r"\[PandaReach\]: --total-steps must be a whole number"):
+        resolve({"task": "PandaPush", "preset": str(path)})
 
 
 @pytest.mark.parametrize("flags, message", [

@@ -5,8 +5,8 @@
 * ``best`` (the default): one section per task with the measured best recipe and its budget, on
   top of the family's ``paper`` section and of a ``[family.<family>]`` section where one recipe was
   measured to work across a family; a task with neither trains with ``paper``.
-* a path to your own ``.toml``: applied on top of the family's ``paper`` section, either its
-  top-level keys or its ``[<task>]`` section.
+* a path to your own ``.toml``: applied on top of the family's ``paper`` section: its top-level
+  keys for every task, then its ``[<task>]`` section (a section naming no registered task is an error).
 
 Every section may carry ``about`` (one line: what it is and what it measured) and ``results``
 (the result folders that justify it); the other keys are :class:`~.config.TrainConfig` fields.
@@ -123,10 +123,21 @@ def resolve(overrides: dict) -> ResolvedConfig:
         if path.suffix != ".toml":
             raise ConfigError(f"--preset must be one of {', '.join(BUILTIN_PRESETS)} or a .toml file, got {preset!r}")
         table = _read(path)
-        section = table.get(spec.name, table)
-        where = f"{path} [{spec.name}]" if spec.name in table else str(path)
-        values.update(_settings(section, where))
-        sources.append(_source(str(path), spec.name if spec.name in table else "", section))
+        sections = {name: value for name, value in table.items() if isinstance(value, dict)}
+        for name, section in sections.items():  # every section, so a typo anywhere is reported now
+            try:
+                get_task(name)
+            except UnknownTaskError:
+                raise ConfigError(f"--preset: {path} has a section [{name}], which is not a registered task (a preset "
+                                  "file holds settings at its top level, for every task, and in [<task>] sections; "
+                                  "rlingua tasks lists the tasks)") from None
+            _settings(section, f"{path} [{name}]")
+        top = {key: value for key, value in table.items() if key not in sections}
+        values.update(_settings(top, str(path)))
+        own = next((sec for name, sec in sections.items() if get_task(name) is spec), None)
+        if own is not None:
+            values.update(_settings(own, f"{path} [{spec.name}]"))
+        sources.append(_source(str(path), spec.name if own is not None else "", {**top, **(own or {})}))
 
     values.update(overrides)
     values["task"] = task if ":" in task else spec.name  # "module:Task" keeps its module for resumes
