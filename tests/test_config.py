@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from torchrl_rlingua.cli import main as cli_main
@@ -146,6 +147,24 @@ def test_a_file_that_is_not_a_controller_is_named_not_quoted(tmp_path, capsys):
         assert str(path) in err and "line" in err and secret not in err and len(err.strip().splitlines()) == 1
     assert cli_main(["train", "--controller", str(tmp_path / "absent.py"), "--out", str(tmp_path / "r")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_a_binary_controller_file_is_one_line_and_a_byte_order_mark_is_fine(tmp_path, capsys):
+    binary = tmp_path / "blob.py"
+    binary.write_bytes(b"\xe8\x00\xff" + bytes(range(256)))
+    for command in (["train", "--controller", str(binary), "--out", str(tmp_path / "run")],
+                    ["controller", "PandaReach", "--controller", str(binary), "--episodes", "1"],
+                    ["check", str(binary), "--task", "PandaReach"]):
+        assert cli_main(command) == 2
+        err = capsys.readouterr().err.strip()
+        assert "Traceback" not in err and len(err.splitlines()) == 1, err
+        assert f"{binary} is not a Python source file: not UTF-8 text (byte 0 is 0xe8)" in err
+    from torchrl_rlingua.controllers import load_controller_file
+
+    bom = tmp_path / "bom.py"
+    bom.write_bytes(b"\xef\xbb\xbfimport numpy as np\ndef controller(gripper_position):\n    return np.zeros(3)\n")
+    fn = load_controller_file(bom, task="PandaReach", isolation="inprocess")
+    assert fn(gripper_position=np.zeros(3)).tolist() == [0.0, 0.0, 0.0]
 
 
 def test_rlingua_train_refuses_to_overwrite_a_run(tmp_path, capsys):

@@ -197,10 +197,10 @@ def cmd_prompt(args) -> int:
 
 def cmd_check(args) -> int:
     from .llm.evaluation import dry_run, evaluate_candidate
-    from .controllers.loading import load_controller_file, read_controller_header
+    from .controllers.loading import load_controller_file, read_controller_header, read_controller_source
     from .llm.tasks import load_task
 
-    source = Path(args.file).read_text()
+    source = read_controller_source(args.file)
     task_name = args.task or read_controller_header(source).get("task")
     if not task_name:
         raise SystemExit("rlingua: which task? pass --task (the file has no '# rlingua-task:' header)")
@@ -322,13 +322,13 @@ def main(argv=None) -> int:
 def user_errors() -> tuple[type[BaseException], ...]:
     """What a user's input can raise (a task, variant, task file, experiment or path that does not exist,
     a controller file the sandbox refuses): one line each, never a traceback."""
-    from .controllers import UnknownVariantError
+    from .controllers import ControllerFileError, UnknownVariantError
     from .llm.tasks import TaskFileError
     from .results.experiments import ExperimentError
     from .sandbox import UnsafeCodeError
     from .tasks.registry import UnknownTaskError
 
-    return (UnknownTaskError, UnknownVariantError, TaskFileError, ExperimentError, UnsafeCodeError,
+    return (UnknownTaskError, UnknownVariantError, ControllerFileError, TaskFileError, ExperimentError, UnsafeCodeError,
             FileNotFoundError, IsADirectoryError, NotADirectoryError)
 
 

@@ -7,7 +7,8 @@ from importlib import import_module
 
 _EXPORTS = {"ActionLayout": "..layouts", "ObservationLayout": "..layouts",
             "load_controller_file": ".loading", "load_task_controller": ".loading",
-            "read_controller_header": ".loading", "UnknownVariantError": ".loading", "ControllerFailure": ".module", "ControllerModule": ".module",
+            "read_controller_header": ".loading", "read_controller_source": ".loading",
+            "UnknownVariantError": ".loading", "ControllerFileError": ".loading", "ControllerFailure": ".module", "ControllerModule": ".module",
             "ControllerCompetence": ".competence", "CompetenceFit": ".competence", "fit_competence": ".competence"}
 __all__ = sorted(_EXPORTS)
 

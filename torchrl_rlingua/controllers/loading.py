@@ -9,11 +9,26 @@ from typing import Callable, Optional, Sequence
 from ..sandbox import compile_controller
 from ..tasks import TaskSpec, get_task, resolve_ref
 
-__all__ = ["UnknownVariantError", "load_controller_file", "load_task_controller", "read_controller_header"]
+__all__ = ["UnknownVariantError", "ControllerFileError", "load_controller_file", "load_task_controller",
+           "read_controller_header", "read_controller_source"]
 
 
 class UnknownVariantError(ValueError):
     """A controller variant name the task does not ship."""
+
+
+class ControllerFileError(ValueError):
+    """A controller file that is not Python source text."""
+
+
+def read_controller_source(path) -> str:
+    """The text of a controller file (UTF-8, a byte-order mark allowed, as Python reads source)."""
+    data = Path(path).read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise ControllerFileError(f"{path} is not a Python source file: not UTF-8 text "
+                                  f"(byte {err.start} is 0x{data[err.start]:02x})") from None
 
 _HEADER = re.compile(r"^#\s*rlingua-(task|inputs|design):\s*(.+?)\s*$", re.MULTILINE)
 
@@ -51,7 +66,7 @@ def load_controller_file(
     :class:`~torchrl_rlingua.sandbox.UnsafeCodeError`.
     """
     path = Path(path)
-    source = path.read_text()
+    source = read_controller_source(path)
     header = read_controller_header(source)
     task = task or header.get("task")
     spec = get_task(task) if task else None

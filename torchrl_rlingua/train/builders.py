@@ -16,7 +16,7 @@ from torchrl.objectives import SoftUpdate
 
 from ..averaging import WeightAverage
 from ..collectors import DecayingBernoulliSelector, LLMMixedCollector
-from ..controllers import ControllerModule, load_task_controller
+from ..controllers import ControllerFileError, ControllerModule, load_task_controller
 from ..controllers.competence import ControllerCompetence, fit_competence
 from ..controllers.residual import ControllerResidual
 from ..data import GoalRelabel, GoalStore
@@ -85,8 +85,10 @@ def make_controller(cfg: TrainConfig, env) -> ControllerModule:
         more = f"; {len(err.violations) - 3} more" if len(err.violations) > 3 else ""
         raise ConfigError(f"--controller {cfg.controller}: not a usable controller file ({broken}{more}); "
                           f"`rlingua check {cfg.controller} --task {cfg.task}` explains") from None
-    except (UnicodeDecodeError, IsADirectoryError):
-        raise ConfigError(f"--controller {cfg.controller}: not a Python text file") from None
+    except ControllerFileError as err:
+        raise ConfigError(f"--controller: {err}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"--controller {cfg.controller}: a directory, not a Python source file") from None
     except ValueError as err:
         raise ConfigError(f"--controller-variant: {err}") from None
     try:
