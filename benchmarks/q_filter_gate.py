@@ -34,7 +34,7 @@ def main(argv=None) -> None:
     run = load_run(args.run)
     env = B.make_env(run.config, seed=args.seed)
     nets = B.make_networks(run.config, env)
-    buffers = B.make_replay_buffers(run.config, env)
+    buffers = B.make_replay_buffers(run.config, env, capacity=run.replay_capacity)
     loss, _ = B.make_loss(run.config, nets.actor, nets.critic, env)
     Checkpoint(loss=loss, rl_buffer=buffers.rl_buffer, llm_buffer=buffers.llm_buffer).load(
         run.path / "checkpoint", components=["loss", "rl_buffer", "llm_buffer"])

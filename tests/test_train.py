@@ -90,6 +90,46 @@ def test_plain_td3_checkpoints_without_controller_data(tmp_path):
     assert config["method"] == "td3" and config["batch_size"] == 16 and config["total_steps"] == 200
 
 
+def test_a_resume_may_change_the_budget_and_the_buffers_keep_their_capacity(tmp_path):
+    """PandaReach relabels with HER, whose goal store is sized by the buffers' capacity, fixed when the
+    run started (``min(buffer_size, total_steps)``); a resume with another --total-steps keeps it."""
+    train = load_script()
+    args = ["--eval-interval", "200", "--eval-episodes", "1", "--learning-starts", "50", "--batch-size", "16",
+            "--out", str(tmp_path), "--no-progress"]
+    assert train.main(args + ["--total-steps", "200"])["finished"]
+    assert json.loads((tmp_path / "run.json").read_text())["replay_capacity"] == 200
+    longer = train.main(args + ["--resume", "--total-steps", "300"])
+    assert longer["finished"] and longer["frames"] == 300
+    rl = load_buffer(tmp_path, "rl_buffer", capacity=200)
+    assert rl.storage.max_size == 200 and len(rl) == 200  # full: the oldest were overwritten, as in any FIFO buffer
+    assert json.loads((tmp_path / "config.json").read_text())["total_steps"] == 300
+    # the budget back under the capacity: still the saved capacity (run.json), not min(buffer_size, 250)
+    assert train.main(args + ["--resume", "--total-steps", "350", "--stop-at", "350"])["frames"] == 350
+    assert json.loads((tmp_path / "run.json").read_text())["replay_capacity"] == 200
+
+
+def test_a_resume_that_fails_leaves_the_run_folder_as_it_was(tmp_path, capsys):
+    from torchrl_rlingua.cli import main as cli_main
+
+    train = load_script()
+    args = ["--total-steps", "100", "--eval-interval", "100", "--eval-episodes", "1", "--learning-starts", "50",
+            "--batch-size", "16", "--out", str(tmp_path), "--no-progress"]
+    train.main(args)
+    saved = {name: (tmp_path / name).read_text() for name in ("config.json", "run.json")}
+    # a checkpoint that does not fit this run (buffers of another size) is one line, and nothing is rewritten
+    (tmp_path / "run.json").write_text(saved["run.json"].replace('"replay_capacity": 100', '"replay_capacity": 50'))
+    saved["run.json"] = (tmp_path / "run.json").read_text()
+    assert cli_main(["train", "--out", str(tmp_path), "--resume", "--total-steps", "200"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("rlingua train: error: --resume: the checkpoint in") and "\n" not in err, err
+    assert {name: (tmp_path / name).read_text() for name in saved} == saved
+    (tmp_path / "config.json").write_text("{not json")
+    for command in (["train", "--out", str(tmp_path), "--resume"], ["eval", str(tmp_path), "--episodes", "1"]):
+        assert cli_main(command) == 2
+        err = capsys.readouterr().err.strip()
+        assert "config.json is not valid JSON" in err and "damaged" in err and "\n" not in err, err
+
+
 def test_p_min_keeps_the_controller_acting_after_the_decay(tmp_path):
     summary = load_script().main(["--total-steps", "300", "--eval-interval", "300", "--eval-episodes", "1",
                                   "--learning-starts", "50", "--batch-size", "16", "--out", str(tmp_path),

@@ -327,9 +327,10 @@ def user_errors() -> tuple[type[BaseException], ...]:
     from .results.experiments import ExperimentError
     from .sandbox import UnsafeCodeError
     from .tasks.registry import UnknownTaskError
+    from .train.run_dir import RunFolderError
 
-    return (UnknownTaskError, UnknownVariantError, ControllerFileError, TaskFileError, ExperimentError, UnsafeCodeError,
-            FileNotFoundError, IsADirectoryError, NotADirectoryError)
+    return (UnknownTaskError, UnknownVariantError, ControllerFileError, RunFolderError, TaskFileError, ExperimentError,
+            UnsafeCodeError, FileNotFoundError, IsADirectoryError, NotADirectoryError)
 
 
 def describe_user_error(err: BaseException) -> str:

@@ -16,8 +16,7 @@ def load_buffer(run: str | Path, name: str) -> TensorDictReplayBuffer:
     folder = next((run / "checkpoint" / "components").glob(f"*-{name}"), None)
     if folder is None:
         raise FileNotFoundError(f"no {name} in {run / 'checkpoint'}: was the run trained with a controller?")
-    config = load_run(run).config
-    rb = TensorDictReplayBuffer(storage=LazyTensorStorage(min(config.buffer_size, config.total_steps)))
+    rb = TensorDictReplayBuffer(storage=LazyTensorStorage(load_run(run).replay_capacity))
     rb.loads(folder)
     return rb
 

@@ -154,11 +154,12 @@ class ReplayBuffers(NamedTuple):
     goal_store: Optional[GoalStore]
 
 
-def make_replay_buffers(cfg: TrainConfig, env) -> ReplayBuffers:
-    """R_LLM and R_RL. Goal tasks relabel with HER from a goal store both share, so relabelled goals
-    come from the whole episode even though the buffers split it; termination is recomputed from
-    the relabelled goal only on tasks that end on success."""
-    capacity = min(cfg.buffer_size, cfg.total_steps)
+def make_replay_buffers(cfg: TrainConfig, env, capacity: Optional[int] = None) -> ReplayBuffers:
+    """R_LLM and R_RL of ``capacity`` transitions each (default ``buffer_size`` capped at ``total_steps``;
+    a resumed run passes the capacity it was saved with). Goal tasks relabel with HER from a goal store
+    both share, so relabelled goals come from the whole episode even though the buffers split it;
+    termination is recomputed from the relabelled goal only on tasks that end on success."""
+    capacity = capacity or min(cfg.buffer_size, cfg.total_steps)
     device = resolve_device(cfg) if cfg.buffers_on_device else torch.device("cpu")
     goal_store = transform = None
     spec = env.task_spec

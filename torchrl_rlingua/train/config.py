@@ -101,7 +101,7 @@ class TrainConfig:
     actor_learning_starts: int = 0
     """Env steps before the actor's first update; the critics learn from ``learning_starts`` on (a critic burn-in, as residual RL's: the policy stays what it starts as until the critic has seen its returns)."""
     buffer_size: int = 1_000_000
-    """Capacity of each replay buffer (capped at total_steps)."""
+    """Capacity of each replay buffer (capped at total_steps when the run starts; a resumed run keeps the capacity it started with, whatever its new total_steps)."""
     exploration_noise: float = 0.1
     """Std of the Gaussian noise on the policy's actions during collection."""
     her_ratio: float = 0.8

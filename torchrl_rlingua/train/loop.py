@@ -12,6 +12,7 @@ import time
 from typing import Optional
 
 import torch
+from torchrl.checkpoint import CheckpointError
 from tqdm import tqdm
 
 from ..controllers.competence import CompetenceFit
@@ -52,7 +53,8 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         raise ConfigError(f"--resume: {run.path} has no checkpoint to resume from")
     if has_checkpoint and not cfg.resume:
         raise ConfigError(f"--out {run.path} already holds a run: pass --resume to continue it, or choose another --out")
-    run.write_metadata(resolved, argv)
+    if not cfg.resume:
+        run.write_metadata(resolved, argv)
     plain_torchrl_log()
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
@@ -63,7 +65,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     controller = B.make_controller(cfg, env)
     selector = B.make_selector(cfg)
     nets = B.make_networks(cfg, env)
-    buffers = B.make_replay_buffers(cfg, env)
+    buffers = B.make_replay_buffers(cfg, env, capacity=resolved.replay_capacity)
     competence = B.make_competence(cfg, env)
     collector = B.make_collector(cfg, nets.exploration_policy, controller, selector, buffers,
                                  B.make_collector_env_factory(cfg), competence)
@@ -76,8 +78,14 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
     progress = {"updates": 0, "evals": []}
     if cfg.resume:
         saved = json.loads((run.checkpoint / "manifest.json").read_text())["components"]
-        checkpoint.load(run.checkpoint, components=list(saved))
+        try:
+            checkpoint.load(run.checkpoint, components=list(saved))
+        except CheckpointError as err:
+            first = str(err).strip().splitlines()[0]
+            raise ConfigError(f"--resume: the checkpoint in {run.checkpoint} does not load into this run ({first})") from None
         progress = run.read_progress()
+        # Only now: a resume that fails leaves the run's config.json and run.json as they were.
+        run.write_metadata(resolved, argv)
     logger = B.make_logger(cfg, run.logs)
 
     frames = start_frames = collector.frames

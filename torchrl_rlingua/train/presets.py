@@ -14,6 +14,7 @@ Every section may carry ``about`` (one line: what it is and what it measured) an
 from __future__ import annotations
 
 import dataclasses
+import json
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +34,13 @@ class ResolvedConfig:
     preset: str
     sources: list = field(default_factory=list)  # [{"preset": "paper", "section": "panda", "about": ..., "results": [...]}]
     overrides: dict = field(default_factory=dict)  # the flags given
+    #: transitions each replay buffer holds: ``buffer_size`` capped at ``total_steps`` when the run
+    #: started (a resumed run keeps it, whatever its new ``total_steps``; run.json records it)
+    replay_capacity: int = 0
+
+    def __post_init__(self):
+        if not self.replay_capacity:
+            self.replay_capacity = min(self.config.buffer_size, self.config.total_steps)
 
     def to_dict(self) -> dict:
         return {"preset": self.preset, "sources": self.sources, "overrides": self.overrides}
@@ -147,8 +155,6 @@ def resolve(overrides: dict) -> ResolvedConfig:
 
 def _resolve_resumed(overrides: dict) -> ResolvedConfig | None:
     """The saved config of the run being resumed, with the flags that may change applied; None if there is none."""
-    import json
-
     from ..tasks import UnknownTaskError, get_task
 
     identity = {k: overrides[k] for k in ("task", "method", "seed") if k in overrides}
@@ -157,8 +163,13 @@ def _resolve_resumed(overrides: dict) -> ResolvedConfig | None:
         return None
     known = {f.name for f in dataclasses.fields(TrainConfig)}
     per_invocation = ("stop_after", "stop_at")  # where the last invocation was to stop, not where this one is
-    on_disk = json.loads((run / "config.json").read_text())
+    on_disk = _read_json(run / "config.json")
+    meta_path = run / "run.json"
+    meta = _read_json(meta_path) if meta_path.exists() else {}
     saved = {k: v for k, v in {**UNSAVED_BEFORE, **on_disk}.items() if k in known and k not in per_invocation}
+    # The buffers' capacity is fixed by the checkpoint, not by a new --total-steps (runs saved
+    # before run.json recorded it were capped at their total_steps, which their config.json holds).
+    capacity = meta.get("replay_capacity", min(saved["buffer_size"], saved["total_steps"]))
     for name, value in overrides.items():
         if name in RESUME_MAY_CHANGE or name not in saved:
             continue
@@ -173,10 +184,15 @@ def _resolve_resumed(overrides: dict) -> ResolvedConfig | None:
                               f"({_shown(saved[name])}) in {run}; a resumed run keeps its settings: drop the flag, "
                               f"or start a new run with another --out")
     config = validate(TrainConfig(**{**saved, **overrides}))
-    meta_path = run / "run.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
     return ResolvedConfig(config=config, preset=meta.get("preset", config.preset), sources=meta.get("sources", []),
-                          overrides=dict(overrides))
+                          overrides=dict(overrides), replay_capacity=capacity)
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ConfigError(f"--resume: {path} is not valid JSON ({err}); the run folder is damaged") from None
 
 
 def _comparable(value):

@@ -87,7 +87,7 @@ class RunDir:
         import torch
         import torchrl
 
-        meta = {**resolved.to_dict(), "version": __version__, "git": git_commit(), "cpu": cpu_model(),
+        meta = {**resolved.to_dict(), "replay_capacity": resolved.replay_capacity, "version": __version__, "git": git_commit(), "cpu": cpu_model(),
                 "python": platform.python_version(), "torch": torch.__version__, "torchrl": torchrl.__version__,
                 "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
         (self.path / "run.json").write_text(json.dumps(meta, indent=2))
@@ -146,6 +146,12 @@ class Run:
         return self.summary is not None
 
     @property
+    def replay_capacity(self) -> int:
+        """Transitions each of its replay buffers holds (runs from before run.json recorded it were
+        capped at their total_steps)."""
+        return self.meta.get("replay_capacity", min(self.config.buffer_size, self.config.total_steps))
+
+    @property
     def deployed(self) -> str:
         """The weight set the run hands over (``"average"``, ``"live"`` or ``"target"``; :func:`.evaluator.deployed_weights`)."""
         from .evaluator import deployed_weights
@@ -181,19 +187,30 @@ class Run:
         return nets.acting_actor, {name: w.to("cpu") for name, w in weights.items()}
 
 
+class RunFolderError(ValueError):
+    """A run folder whose files cannot be read (a truncated or hand-edited JSON file)."""
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise RunFolderError(f"{path} is not valid JSON ({err}): the run folder is damaged") from None
+
+
 def load_run(run_dir: str | Path) -> Run:
     """Read a run's folder: config, metadata, evals (eval.csv, else the last checkpoint's progress) and summary."""
     path = Path(run_dir)
     if not (path / "config.json").exists():
         raise FileNotFoundError(f"{path} is not a run folder (no config.json)")
-    config = config_from_json(json.loads((path / "config.json").read_text()))
-    meta = json.loads((path / "run.json").read_text()) if (path / "run.json").exists() else {}
+    config = config_from_json(_read_json(path / "config.json"))
+    meta = _read_json(path / "run.json") if (path / "run.json").exists() else {}
     if (path / "eval.csv").exists():
         with open(path / "eval.csv") as f:
             evals = list(csv.DictReader(f))
     elif (path / "progress.json").exists():
-        evals = json.loads((path / "progress.json").read_text())["evals"]
+        evals = _read_json(path / "progress.json")["evals"]
     else:
         evals = []
-    summary = json.loads((path / "summary.json").read_text()) if (path / "summary.json").exists() else None
+    summary = _read_json(path / "summary.json") if (path / "summary.json").exists() else None
     return Run(path=path, config=config, meta=meta, evals=evals, summary=summary)
