@@ -106,13 +106,25 @@ def _print_to_a_reader_that_may_be_gone(text: str) -> None:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at interpreter exit
 
 
+def _eval_error(message: str) -> int:
+    print(f"rlingua eval: error: {message}", file=sys.stderr)
+    return 2
+
+
 def cmd_eval(args) -> int:
     import torch
 
     from .train import load_run
     from .train.failures import format_failures
-    from .train.heldout import heldout_controller, heldout_success, record_video
+    from .train.heldout import heldout_controller, heldout_success, record_video, video_writer_problem
 
+    for name in ("episodes", "against_controller"):
+        if getattr(args, name) < 0:
+            return _eval_error(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
+    if args.video_episodes < 1:
+        return _eval_error(f"--video-episodes must be >= 1, got {args.video_episodes}")
+    if args.video and (problem := video_writer_problem(Path(args.video))):
+        return _eval_error(f"--video {args.video}: {problem}")  # before any episode is played
     torch.set_num_threads(args.threads)
     try:
         run = load_run(args.run)

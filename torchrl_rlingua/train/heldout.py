@@ -109,16 +109,31 @@ class _FrameSink:
         self.frames.append(video.permute(0, 2, 3, 1).numpy().astype(np.uint8))
 
 
+def video_writer_problem(path: Path) -> Optional[str]:
+    """Why a video cannot be written to ``path`` here (None if it can): checked before any episode is played."""
+    if path.suffix not in (".gif", ".mp4"):
+        return f"write a .gif or an .mp4, not {path.suffix or 'a file without a suffix'}"
+    if not path.parent.exists():
+        return f"no such folder {path.parent}"
+    if path.suffix == ".mp4":
+        try:
+            import imageio.v2  # noqa: F401
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            return "writing .mp4 needs imageio with ffmpeg: pip install 'torchrl-rlingua[video]' (or write a .gif)"
+    return None
+
+
 def _write_frames(frames: np.ndarray, path: Path, fps: int) -> None:
+    problem = video_writer_problem(path)
+    if problem:
+        raise ValueError(f"{path}: {problem}")
     if path.suffix == ".gif":
         from PIL import Image
 
         images = [Image.fromarray(f) for f in frames]
         images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
         return
-    try:
-        import imageio.v2 as imageio
-    except ImportError:
-        raise ImportError("writing .mp4 needs imageio with ffmpeg: pip install 'torchrl-rlingua[video]' "
-                          "(or write a .gif)") from None
+    import imageio.v2 as imageio
+
     imageio.mimwrite(path, list(frames), fps=fps)
