@@ -150,6 +150,10 @@ def test_report_wrapper_script_and_cli_regenerate_the_same_files(tmp_path, capsy
     assert (tmp_path / "benchmarks" / "results" / "summary.csv").read_text() == first
     assert cli_main(["report", "--root", str(tmp_path), "--experiments", "nope"]) == 2
     assert "nope" in capsys.readouterr().err
+    # a folder that is not a checkout (a typo, another directory): one line, and nothing is written there
+    elsewhere = tmp_path / "elsewhere"
+    assert cli_main(["report", "--root", str(elsewhere)]) == 2
+    assert "has no benchmarks/experiments/ folder" in capsys.readouterr().err and not elsewhere.exists()
 
 
 def test_each_tasks_figure_and_table_hold_only_that_tasks_runs(tmp_path):

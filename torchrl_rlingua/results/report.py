@@ -513,6 +513,9 @@ def write_report(root: str | Path | None = None, *, experiments: Optional[list[s
     on ``tasks`` (default: theirs); with ``compare``, one figure per task of those experiments side by
     side instead of each one's own. Returns the files written."""
     root = repo_root(root)
+    if not experiments_dir(root).is_dir():  # not a checkout: write nothing there
+        raise ExperimentError(f"{root} has no benchmarks/experiments/ folder: run rlingua report in the repository "
+                              "or pass --root REPO")
     exps = load_experiments(experiments_dir(root), root)
     results = results_dir(root)
     records = {name: experiment_runs(exp, results) for name, exp in exps.items()}
