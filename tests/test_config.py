@@ -82,6 +82,16 @@ def test_a_family_recipe_applies_to_each_task_of_the_family_under_the_tasks_own(
     assert resolve({"task": "PandaPush"}).config.actor_hidden is None  # another family's tasks: untouched
 
 
+def test_the_python_api_gets_the_same_one_line_errors_and_types():
+    with pytest.raises(ConfigError, match="'total_stepz' is not a setting"):
+        resolve({"task": "PandaReach", "total_stepz": 5})
+    with pytest.raises(ConfigError, match="--total-steps must be a whole number, got 'x'"):
+        resolve({"task": "PandaReach", "total_steps": "x"})
+    config = resolve({"task": "PandaReach", "total_steps": "2000", "q_target_range": [0, 1], "lr": 1}).config
+    assert (config.total_steps, config.q_target_range, config.lr) == (2000, [0.0, 1.0], 1.0)
+    assert isinstance(config.lr, float)
+
+
 def test_a_preset_file_of_ones_own(tmp_path):
     path = tmp_path / "mine.toml"
     path.write_text('[PandaPush]\nabout = "mine"\nlambda_im = 3.0\nbatch_size = 64\n')

@@ -99,6 +99,7 @@ def resolve(overrides: dict) -> ResolvedConfig:
     """
     from ..tasks import UnknownTaskError, get_task
 
+    overrides = _typed(overrides)
     if overrides.get("resume"):
         resumed = _resolve_resumed(overrides)
         if resumed is not None:
@@ -186,6 +187,18 @@ def _resolve_resumed(overrides: dict) -> ResolvedConfig | None:
     config = validate(TrainConfig(**{**saved, **overrides}))
     return ResolvedConfig(config=config, preset=meta.get("preset", config.preset), sources=meta.get("sources", []),
                           overrides=dict(overrides), replay_capacity=capacity)
+
+
+def _typed(overrides: dict) -> dict:
+    """The overrides as their fields' types; ConfigError naming a key that is no setting or a bad value
+    (the Python API's ``resolve({...})`` gets the CLI's one-line errors)."""
+    names = {f.name for f in dataclasses.fields(TrainConfig)}
+    out = {}
+    for key, value in dict(overrides).items():
+        if key not in names:
+            raise ConfigError(f"{key!r} is not a setting (see rlingua train --help)")
+        out[key] = convert(key, str(value) if isinstance(value, Path) else value)
+    return out
 
 
 def _read_json(path: Path) -> dict:
