@@ -344,6 +344,9 @@ def test_q_target_range_clamps_the_critics_targets_and_refuses_other_estimators(
     assert clamped[0] < unbounded[0] / 100
     with pytest.raises(ValueError, match="low < high"):
         TD3BCLoss(actor, critic, action_spec=env.action_spec, q_target_range=(1.0, 0.0))
+    for weights in ({"lambda_im": -1.0}, {"lambda_label": float("nan")}, {"lambda_residual": float("-inf")}):
+        with pytest.raises(ValueError, match="must be >= 0"):
+            TD3BCLoss(actor, critic, action_spec=env.action_spec, **weights)
     loss = TD3BCLoss(actor, critic, action_spec=env.action_spec, q_target_range=(0.0, 1.0))
     with pytest.raises(ValueError, match="needs TD\\(0\\) targets"):
         loss.make_value_estimator(ValueEstimators.TDLambda, gamma=0.9, lmbda=0.95)

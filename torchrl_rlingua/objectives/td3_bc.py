@@ -127,7 +127,7 @@ class TD3BCLoss(TD3Loss):
         self.q_target_range = q_target_range  # before TD3Loss builds its value estimator
         super().__init__(actor_network, qvalue_network, action_spec=action_spec,
                          loss_function=loss_function, **td3_kwargs)
-        if lambda_im < 0 or lambda_label < 0 or lambda_residual < 0:
+        if not (lambda_im >= 0 and lambda_label >= 0 and lambda_residual >= 0):  # NaN too
             raise ValueError(f"lambda_im, lambda_label and lambda_residual must be >= 0, got {lambda_im}, "
                              f"{lambda_label} and {lambda_residual}")
         # Not persistent: follows .to(device) without changing the checkpointed state_dict.
