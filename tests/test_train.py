@@ -308,19 +308,23 @@ def test_eval_average_is_evaluated_beside_the_live_actor_and_resumed(tmp_path, c
 
 
 @pytest.mark.parametrize("flags, message", [
-    (["--episodes", "-1"], "--episodes must be >= 0, got -1"),
-    (["--against-controller", "-3"], "--against-controller must be >= 0, got -3"),
+    (["--episodes", "-1"], "argument --episodes: must be >= 0, got -1"),
+    (["--against-controller", "-3"], "argument --against-controller: must be >= 0, got -3"),
     (["--video", "{tmp}/clip.avi"], "write a .gif or an .mp4, not .avi"),
     (["--video", "{tmp}/absent/clip.gif"], "no such folder"),
-    (["--video", "{tmp}/clip.gif", "--video-episodes", "0"], "--video-episodes must be >= 1, got 0"),
+    (["--video", "{tmp}/clip.gif", "--video-episodes", "0"], "argument --video-episodes: must be >= 1, got 0"),
+    (["--threads", "two"], "argument --threads: must be a whole number, got 'two'"),
 ])
 def test_eval_checks_its_flags_before_playing_any_episode(flags, message, tmp_path, capsys):
     from torchrl_rlingua.cli import main as cli
 
     # tmp_path is not a run folder: a flag checked first answers before that is found out
-    assert cli(["eval", str(tmp_path), *[f.format(tmp=tmp_path) for f in flags]]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("rlingua eval: error: ") and message in err and "\n" not in err, err
+    try:
+        code = cli(["eval", str(tmp_path), *[f.format(tmp=tmp_path) for f in flags]])
+    except SystemExit as exit:  # argparse's own errors
+        code = exit.code
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert code == 2 and err.startswith("rlingua eval: error: ") and message in err, err
 
 
 def test_the_deployed_weights_are_the_better_of_the_last_five_evals():

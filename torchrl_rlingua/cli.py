@@ -106,6 +106,32 @@ def _print_to_a_reader_that_may_be_gone(text: str) -> None:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at interpreter exit
 
 
+def whole(low: int):
+    """An argparse type: a whole number >= ``low`` (a bad one is argparse's one-line error naming the flag)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
+        return value
+    return parse
+
+
+def number(low: float, strict: bool = False):
+    """An argparse type: a number >= ``low`` (> ``low`` with ``strict``)."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if not (value > low if strict else value >= low):
+            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low}, got {value}")
+        return value
+    return parse
+
+
 def _eval_error(message: str) -> int:
     print(f"rlingua eval: error: {message}", file=sys.stderr)
     return 2
@@ -118,11 +144,6 @@ def cmd_eval(args) -> int:
     from .train.failures import format_failures
     from .train.heldout import heldout_controller, heldout_success, record_video, video_writer_problem
 
-    for name in ("episodes", "against_controller"):
-        if getattr(args, name) < 0:
-            return _eval_error(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
-    if args.video_episodes < 1:
-        return _eval_error(f"--video-episodes must be >= 1, got {args.video_episodes}")
     if args.video and (problem := video_writer_problem(Path(args.video))):
         return _eval_error(f"--video {args.video}: {problem}")  # before any episode is played
     torch.set_num_threads(args.threads)
@@ -229,8 +250,10 @@ def cmd_check(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rlingua", description="LLM-written robot controllers (RLingua)")
-    sub = p.add_subparsers(dest="command", required=True)
+    from .train.config import OneLineArgumentParser
+
+    p = OneLineArgumentParser(prog="rlingua", description="LLM-written robot controllers (RLingua)")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineArgumentParser)
 
     s = sub.add_parser("synthesize", help="ask an LLM for a controller, evaluate it, give feedback, write it out")
     s.add_argument("task", help="task name: PandaReach, PandaPush, PandaPickAndPlace, PandaSlide, PandaStack, or an "
@@ -241,17 +264,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--replay", metavar="DIR", help="answer from recorded transcripts (a directory or a .json file)")
     s.add_argument("--feedback", choices=("interactive", "auto", "replay"),
                    help="who writes the feedback rounds (default: auto; replay with --replay)")
-    s.add_argument("--rounds", type=int, default=2, help="most feedback rounds (default 2)")
+    s.add_argument("--rounds", type=whole(0), default=2, help="most feedback rounds (default 2)")
     s.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    s.add_argument("--episodes", type=int, default=20, help="seeded evaluation episodes per round (default 20)")
-    s.add_argument("--seed", type=int, default=0, help="first evaluation seed (default 0)")
+    s.add_argument("--episodes", type=whole(1), default=20, help="seeded evaluation episodes per round (default 20)")
+    s.add_argument("--seed", type=whole(0), default=0, help="first evaluation seed (default 0)")
     s.add_argument("--design", choices=("human_feedback", "code_template"), help="prompt design (default: the task file's)")
     s.add_argument("--task-file", help="a task .toml file instead of the shipped one")
-    s.add_argument("--repairs", type=int, default=2, help="repair requests per stage when a reply has no usable code")
-    s.add_argument("--temperature", type=float, default=0.2)
-    s.add_argument("--max-tokens", type=int, default=2048)
-    s.add_argument("--timeout", type=float, default=120.0, help="seconds per LLM request")
-    s.add_argument("--retries", type=int, default=4, help="retries of transient LLM errors")
+    s.add_argument("--repairs", type=whole(0), default=2, help="repair requests per stage when a reply has no usable code")
+    s.add_argument("--temperature", type=number(0.0), default=0.2)
+    s.add_argument("--max-tokens", type=whole(1), default=2048)
+    s.add_argument("--timeout", type=number(0.0, strict=True), default=120.0, help="seconds per LLM request")
+    s.add_argument("--retries", type=whole(0), default=4, help="retries of transient LLM errors")
     s.add_argument("--llm-seed", type=int, default=None, help="sampling seed sent to the endpoint (if it supports one)")
     s.add_argument("--api-key-env", metavar="VAR", help="read the API key from this environment variable "
                                                         "instead of OPENAI_API_KEY")
@@ -270,21 +293,21 @@ def build_parser() -> argparse.ArgumentParser:
     ev = sub.add_parser("eval", help="held-out evaluation of a run's checkpoint (live, target and averaged actors), "
                                      "and a video")
     ev.add_argument("run", help="a run folder (rlingua train's --out)")
-    ev.add_argument("--episodes", type=int, default=200, help="held-out episodes per weight set (0: none)")
+    ev.add_argument("--episodes", type=whole(0), default=200, help="held-out episodes per weight set (0: none)")
     ev.add_argument("--no-controller", dest="controller", action="store_false",
                     help="don't also play the run's controller alone on the held-out episodes (heldout.json's "
                          "'controller'; runs trained without one never do)")
     ev.add_argument("--video", metavar="FILE", help="write a video of a few episodes (.gif, or .mp4 with imageio)")
-    ev.add_argument("--video-episodes", type=int, default=3)
+    ev.add_argument("--video-episodes", type=whole(1), default=3)
     ev.add_argument("--weights", choices=("live", "target", "average"), help="actor of the video (default: the one the "
                                                                              "run hands over: the average or the live "
                                                                              "actor, whichever did better over its last "
                                                                              "five evals) and of --against-controller "
                                                                              "(default: every set)")
-    ev.add_argument("--against-controller", type=int, nargs="?", const=20, default=0, metavar="N",
+    ev.add_argument("--against-controller", type=whole(0), nargs="?", const=20, default=0, metavar="N",
                     help="also play N held-out episodes (default 20) and print, per action dimension, how far the "
                          "actor's actions are from the controller's at the states it visits (against_controller.json)")
-    ev.add_argument("--threads", type=int, default=1)
+    ev.add_argument("--threads", type=whole(1), default=1)
     ev.set_defaults(func=cmd_eval)
 
     from .results.report import add_report_arguments
@@ -308,8 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check", help="compile a controller file in the sandbox, dry-run and evaluate it")
     c.add_argument("file")
     c.add_argument("--task")
-    c.add_argument("--episodes", type=int, default=100)
-    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--episodes", type=whole(1), default=100)
+    c.add_argument("--seed", type=whole(0), default=0)
     c.set_defaults(func=cmd_check)
     return p
 

@@ -272,8 +272,8 @@ def convert_scalar(name: str, base, value):
         raise ConfigError(f"{flag(name)} must be {kind}, got {value!r}") from None
 
 
-class _ConfigParser(argparse.ArgumentParser):
-    """Reports a bad flag as one line naming it (argparse's own format), exit status 2."""
+class OneLineArgumentParser(argparse.ArgumentParser):
+    """Reports a bad flag as one line naming it (argparse's own format, without the usage block), exit status 2."""
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -298,7 +298,7 @@ def add_config_arguments(parser: argparse.ArgumentParser, cls=TrainConfig) -> No
 
 
 def config_parser(prog: str = "rlingua train", description: str | None = None) -> argparse.ArgumentParser:
-    parser = _ConfigParser(prog=prog, description=description or TrainConfig.__doc__,
+    parser = OneLineArgumentParser(prog=prog, description=description or TrainConfig.__doc__,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     add_config_arguments(parser)
     return parser
