@@ -7,7 +7,6 @@ Both train PandaReach for a few thousand steps and print the deterministic eval 
 """
 from __future__ import annotations
 
-import sys
 
 import torch
 from tensordict.nn import TensorDictModule
@@ -97,6 +96,10 @@ def train_ddpg_with_imitation(frames: int = 2000, batch_size: int = 128, hidden=
 
 
 if __name__ == "__main__":
-    which = sys.argv[1] if len(sys.argv) > 1 else "trainer"
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("which", nargs="?", default="trainer", choices=("trainer", "ddpg"))
+    which = parser.parse_args().which
     fn = {"trainer": train_with_stock_trainer, "ddpg": train_ddpg_with_imitation}[which]
     print(f"{which}: eval success {fn():.2f}")
