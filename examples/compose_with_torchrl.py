@@ -7,7 +7,6 @@ Both train PandaReach for a few thousand steps and print the deterministic eval 
 """
 from __future__ import annotations
 
-
 import torch
 from tensordict.nn import TensorDictModule
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
