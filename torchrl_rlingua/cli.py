@@ -132,11 +132,6 @@ def number(low: float, strict: bool = False):
     return parse
 
 
-def _eval_error(message: str) -> int:
-    print(f"rlingua eval: error: {message}", file=sys.stderr)
-    return 2
-
-
 def cmd_eval(args) -> int:
     import torch
 
@@ -144,8 +139,9 @@ def cmd_eval(args) -> int:
     from .train.failures import format_failures
     from .train.heldout import heldout_controller, heldout_success, record_video, video_writer_problem
 
-    if args.video and (problem := video_writer_problem(Path(args.video))):
-        return _eval_error(f"--video {args.video}: {problem}")  # before any episode is played
+    if args.video and (problem := video_writer_problem(Path(args.video))):  # before any episode is played
+        print(f"rlingua eval: error: --video {args.video}: {problem}", file=sys.stderr)
+        return 2
     torch.set_num_threads(args.threads)
     try:
         run = load_run(args.run)

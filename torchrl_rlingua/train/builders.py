@@ -26,7 +26,7 @@ from ..models import InputNormalizer, make_exploration_policy, make_td3_actor_cr
 from ..objectives import TD3BCLoss
 from ..sandbox import UnsafeCodeError
 from ..tasks import get_task
-from .config import ConfigError, TrainConfig
+from .config import ConfigError, TrainConfig, replay_capacity
 
 #: Env entries the losses never read: kept out of the replay buffers (smaller, faster to sample).
 BOOKKEEPING_KEYS = ["step_count", "episode_reward", "is_init", "success", "controller_failed"]
@@ -159,7 +159,7 @@ def make_replay_buffers(cfg: TrainConfig, env, capacity: Optional[int] = None) -
     a resumed run passes the capacity it was saved with). Goal tasks relabel with HER from a goal store
     both share, so relabelled goals come from the whole episode even though the buffers split it;
     termination is recomputed from the relabelled goal only on tasks that end on success."""
-    capacity = capacity or min(cfg.buffer_size, cfg.total_steps)
+    capacity = capacity or replay_capacity(cfg)
     device = resolve_device(cfg) if cfg.buffers_on_device else torch.device("cpu")
     goal_store = transform = None
     spec = env.task_spec

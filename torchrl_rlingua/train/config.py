@@ -200,6 +200,12 @@ UNSAVED_BEFORE = {"sample_ahead": 1, "eval_target": False, "residual_scale": 0.0
 RUN_FIELDS = ("task", "preset", "seed", "out", "resume", "stop_after", "stop_at", "progress")
 
 
+def replay_capacity(cfg: TrainConfig, run_meta: Optional[dict] = None) -> int:
+    """Transitions each replay buffer holds: the capacity a run's run.json recorded, else ``buffer_size``
+    capped at ``total_steps`` (a new run, or one saved before run.json recorded it)."""
+    return (run_meta or {}).get("replay_capacity", min(cfg.buffer_size, cfg.total_steps))
+
+
 def field_docs(cls=TrainConfig) -> dict[str, str]:
     """``{field: docstring}`` read from the class source (the string literal under each field)."""
     tree = ast.parse(inspect.getsource(cls))

@@ -14,12 +14,12 @@ Every section may carry ``about`` (one line: what it is and what it measured) an
 from __future__ import annotations
 
 import dataclasses
-import json
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .config import RUN_FIELDS, UNSAVED_BEFORE, ConfigError, TrainConfig, convert, flag, validate
+from .config import RUN_FIELDS, UNSAVED_BEFORE, ConfigError, TrainConfig, convert, flag, replay_capacity, validate
+from .run_dir import read_run_json
 
 PRESETS_DIR = Path(__file__).resolve().parent / "presets"
 BUILTIN_PRESETS = ("best", "paper")
@@ -39,8 +39,7 @@ class ResolvedConfig:
     replay_capacity: int = 0
 
     def __post_init__(self):
-        if not self.replay_capacity:
-            self.replay_capacity = min(self.config.buffer_size, self.config.total_steps)
+        self.replay_capacity = self.replay_capacity or replay_capacity(self.config)
 
     def to_dict(self) -> dict:
         return {"preset": self.preset, "sources": self.sources, "overrides": self.overrides}
@@ -133,20 +132,21 @@ def resolve(overrides: dict) -> ResolvedConfig:
             raise ConfigError(f"--preset must be one of {', '.join(BUILTIN_PRESETS)} or a .toml file, got {preset!r}")
         table = _read(path)
         sections = {name: value for name, value in table.items() if isinstance(value, dict)}
+        own = None  # this task's section: (its settings, as written)
         for name, section in sections.items():  # every section, so a typo anywhere is reported now
             try:
-                get_task(name)
+                named = get_task(name)
             except UnknownTaskError:
                 raise ConfigError(f"--preset: {path} has a section [{name}], which is not a registered task (a preset "
                                   "file holds settings at its top level, for every task, and in [<task>] sections; "
                                   "rlingua tasks lists the tasks)") from None
-            _settings(section, f"{path} [{name}]")
+            settings = _settings(section, f"{path} [{name}]")
+            if named is spec:
+                own = (settings, section)
         top = {key: value for key, value in table.items() if key not in sections}
         values.update(_settings(top, str(path)))
-        own = next((sec for name, sec in sections.items() if get_task(name) is spec), None)
-        if own is not None:
-            values.update(_settings(own, f"{path} [{spec.name}]"))
-        sources.append(_source(str(path), spec.name if own is not None else "", {**top, **(own or {})}))
+        values.update(own[0] if own else {})
+        sources.append(_source(str(path), spec.name if own else "", {**top, **(own[1] if own else {})}))
 
     values.update(overrides)
     values["task"] = task if ":" in task else spec.name  # "module:Task" keeps its module for resumes
@@ -164,13 +164,11 @@ def _resolve_resumed(overrides: dict) -> ResolvedConfig | None:
         return None
     known = {f.name for f in dataclasses.fields(TrainConfig)}
     per_invocation = ("stop_after", "stop_at")  # where the last invocation was to stop, not where this one is
-    on_disk = _read_json(run / "config.json")
-    meta_path = run / "run.json"
-    meta = _read_json(meta_path) if meta_path.exists() else {}
+    on_disk = read_run_json(run / "config.json")
+    meta = read_run_json(run / "run.json") if (run / "run.json").exists() else {}
     saved = {k: v for k, v in {**UNSAVED_BEFORE, **on_disk}.items() if k in known and k not in per_invocation}
-    # The buffers' capacity is fixed by the checkpoint, not by a new --total-steps (runs saved
-    # before run.json recorded it were capped at their total_steps, which their config.json holds).
-    capacity = meta.get("replay_capacity", min(saved["buffer_size"], saved["total_steps"]))
+    # The buffers' capacity is fixed by the checkpoint, not by a new --total-steps.
+    capacity = replay_capacity(TrainConfig(**saved), meta)
     for name, value in overrides.items():
         if name in RESUME_MAY_CHANGE or name not in saved:
             continue
@@ -199,13 +197,6 @@ def _typed(overrides: dict) -> dict:
             raise ConfigError(f"{key!r} is not a setting (see rlingua train --help)")
         out[key] = convert(key, str(value) if isinstance(value, Path) else value)
     return out
-
-
-def _read_json(path: Path) -> dict:
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise ConfigError(f"--resume: {path} is not valid JSON ({err}); the run folder is damaged") from None
 
 
 def _comparable(value):

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Optional
 
-from .config import UNSAVED_BEFORE, TrainConfig, field_type
+from .config import UNSAVED_BEFORE, ConfigError, TrainConfig, field_type, replay_capacity
 
 
 def cpu_model() -> str:
@@ -87,8 +87,8 @@ class RunDir:
         import torch
         import torchrl
 
-        meta = {**resolved.to_dict(), "replay_capacity": resolved.replay_capacity, "version": __version__, "git": git_commit(), "cpu": cpu_model(),
-                "python": platform.python_version(), "torch": torch.__version__, "torchrl": torchrl.__version__,
+        meta = {**resolved.to_dict(), "replay_capacity": resolved.replay_capacity, "version": __version__,
+                "git": git_commit(), "cpu": cpu_model(), "python": platform.python_version(), "torch": torch.__version__, "torchrl": torchrl.__version__,
                 "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
         (self.path / "run.json").write_text(json.dumps(meta, indent=2))
         line = relative_command(argv if argv is not None else ["rlingua", "train", *sys.argv[1:]])
@@ -149,7 +149,7 @@ class Run:
     def replay_capacity(self) -> int:
         """Transitions each of its replay buffers holds (runs from before run.json recorded it were
         capped at their total_steps)."""
-        return self.meta.get("replay_capacity", min(self.config.buffer_size, self.config.total_steps))
+        return replay_capacity(self.config, self.meta)
 
     @property
     def deployed(self) -> str:
@@ -187,11 +187,12 @@ class Run:
         return nets.acting_actor, {name: w.to("cpu") for name, w in weights.items()}
 
 
-class RunFolderError(ValueError):
+class RunFolderError(ConfigError):
     """A run folder whose files cannot be read (a truncated or hand-edited JSON file)."""
 
 
-def _read_json(path: Path) -> dict:
+def read_run_json(path: Path) -> dict:
+    """A JSON file of a run folder; :class:`RunFolderError` (one line) if it does not parse."""
     try:
         return json.loads(path.read_text())
     except json.JSONDecodeError as err:
@@ -203,14 +204,14 @@ def load_run(run_dir: str | Path) -> Run:
     path = Path(run_dir)
     if not (path / "config.json").exists():
         raise FileNotFoundError(f"{path} is not a run folder (no config.json)")
-    config = config_from_json(_read_json(path / "config.json"))
-    meta = _read_json(path / "run.json") if (path / "run.json").exists() else {}
+    config = config_from_json(read_run_json(path / "config.json"))
+    meta = read_run_json(path / "run.json") if (path / "run.json").exists() else {}
     if (path / "eval.csv").exists():
         with open(path / "eval.csv") as f:
             evals = list(csv.DictReader(f))
     elif (path / "progress.json").exists():
-        evals = _read_json(path / "progress.json")["evals"]
+        evals = read_run_json(path / "progress.json")["evals"]
     else:
         evals = []
-    summary = _read_json(path / "summary.json") if (path / "summary.json").exists() else None
+    summary = read_run_json(path / "summary.json") if (path / "summary.json").exists() else None
     return Run(path=path, config=config, meta=meta, evals=evals, summary=summary)
