@@ -177,6 +177,17 @@ def test_a_binary_controller_file_is_one_line_and_a_byte_order_mark_is_fine(tmp_
     assert fn(gripper_position=np.zeros(3)).tolist() == [0.0, 0.0, 0.0]
 
 
+@pytest.mark.parametrize("body, kind", [("X = 1 / 0", "ZeroDivisionError"), ("X = [0] * 10**9", "SandboxResourceError"),
+                                        ("X = 0\nwhile True:\n    X = X + 1", "ControllerTimeoutError")])
+def test_a_controller_file_whose_module_body_fails_is_one_line(tmp_path, capsys, body, kind):
+    path = tmp_path / "bad.py"
+    path.write_text(f"import numpy as np\n{body}\ndef controller(gripper_position):\n    return np.zeros(3)\n")
+    assert cli_main(["check", str(path), "--task", "PandaReach", "--episodes", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    assert f"{path}: {kind}: while running the module body" in err and "(at line " in err
+
+
 def test_rlingua_train_refuses_to_overwrite_a_run(tmp_path, capsys):
     (tmp_path / "checkpoint").mkdir()
     (tmp_path / "checkpoint" / "manifest.json").write_text("{}")

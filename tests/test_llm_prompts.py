@@ -116,3 +116,26 @@ def test_parse_phases():
     answer = ("Sure.\nPhase 1: The gripper should move above the object.\nPhase 1: The gripper should be open.\n"
               "Phase 2: The gripper should move to the object.\nThat is all.")
     assert parse_phases(answer) == {1: "move above the object; be open", 2: "move to the object"}
+
+
+def test_a_family_file_of_ones_own_is_found_beside_the_task_file(tmp_path):
+    """A new robot: its family file (the expert prompt parts) lives with the user's task file."""
+    from torchrl_rlingua.llm.tasks import FAMILIES_DIR
+
+    family = (FAMILIES_DIR / "panda.toml").read_text().replace('name = "panda"', 'name = "my_arm"', 1)
+    family = family.replace("The robot is a Franka Emika Panda", "The robot is MY-ARM-9000", 1)
+    (tmp_path / "my_arm.toml").write_text(family)
+    f = tmp_path / "reach.toml"
+    f.write_text(textwrap.dedent('''
+        task = "PandaReach"
+        family = "my_arm.toml"
+        inputs = ["gripper_position", "target_position"]
+        [description]
+        text = "Reach the target."
+    '''))
+    task = load_task("x", task_file=f)
+    assert task.family.name == "my_arm" and task.family.path == tmp_path / "my_arm.toml"
+    assert "MY-ARM-9000" in build_prompts(task).stage1
+    f.write_text(f.read_text().replace("my_arm.toml", "absent.toml"))
+    with pytest.raises(TaskFileError, match="absent.toml.*a family of your own is a path in the task file"):
+        load_task("x", task_file=f)

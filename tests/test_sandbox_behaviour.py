@@ -227,3 +227,70 @@ def test_module_level_state_budget(mode):
             fn(1.0)
     finally:
         fn.close()
+
+
+# paths found by the red team of 2026-12-24 that numpy or Python allocate on before a size check; each
+# asks for ~400 MB, far above the 16 MiB per-object limit, so an unguarded path allocates instead of raising
+UNCHARGED_BEFORE = {
+    "numpy scalar method": "x[0].repeat(50_000_000)",
+    "bytes repeated": "b'0' * 400_000_000",
+    "list times a numpy integer": "[0.0] * np.uint32(50_000_000)",
+    "bytes %-specs within the width limit, many": "b'%(v)999d' * 400_000 % {b'v': 7}",
+    "%-specs within the width limit, many": "'%(v)999s' * 400_000 % {'v': 1}",
+    "linspace of array endpoints": "np.linspace(x[0], np.ones(7000), 7000)",
+    "random draws broadcast": "np.random.uniform(np.zeros((7000, 1)), np.ones(7000))",
+    "arange of a 0-d array": "np.arange(np.array(50_000_000))",
+    "take along an axis": "np.ones((1, 7000)).take(np.arange(7000) * 0, axis=0)",
+    "clip broadcast by its bounds": "np.ones(7000).clip(np.zeros((7000, 1)), 1.0)",
+    "nonzero of many dimensions": "np.nonzero((np.ones(2 ** 20) > 0).reshape((2,) * 20))",
+}
+
+
+@pytest.mark.parametrize("what", sorted(UNCHARGED_BEFORE))
+def test_allocations_are_charged_before_they_happen(what):
+    fn = compile_controller(f"def controller(x):\n    y = {UNCHARGED_BEFORE[what]}\n    return x", isolation="inprocess")
+    with pytest.raises(SandboxResourceError, match="would take|memory budget"):
+        fn(np.zeros(3))
+
+
+def test_where_without_out_is_refused_and_with_out_is_fine():
+    fn = compile_controller("def controller(x):\n    return np.divide(1.0, x, where=x != 0)", isolation="inprocess")
+    with pytest.raises(TypeError, match="uninitialised"):
+        fn(np.array([0.0, 2.0]))
+    fn = compile_controller("def controller(x):\n    return np.divide(1.0, x, out=np.zeros_like(x), where=x != 0)",
+                            isolation="inprocess")
+    assert fn(np.array([0.0, 2.0])).tolist() == [0.0, 0.5]
+
+
+@pytest.mark.parametrize("keep", ["KEPT[len(KEPT):] = KEPT", "KEPT.append(np.zeros(512) + len(KEPT))",
+                                  "KEPT.insert(0, np.zeros(512))", "STORE[len(STORE)] = np.zeros(512)"])
+def test_what_containers_keep_counts_towards_the_state_budget(keep):
+    """Small values are made on uncharged fast paths; kept across calls they must still be measured."""
+    src = ("KEPT = [0.0] * 1000\nSTORE = {}\n"
+           "def controller(x):\n"
+           "    for _ in range(200):\n"
+           f"        {keep}\n"
+           "    return x\n")
+    fn = compile_controller(src, isolation="inprocess", state_bytes=4 << 20, time_limit=5.0)
+    with pytest.raises(SandboxResourceError, match="module-level state|memory budget|would take"):
+        for _ in range(200):
+            fn(np.zeros(3))
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_strings_the_code_hands_back_cannot_drive_the_terminal(mode):
+    """A ``phase`` or printed line with terminal escapes or a lone surrogate comes back escaped and printable."""
+    src = ("def controller(x):\n"
+           "    global phase\n"
+           "    phase = '\\x1b[2J\\x1b]0;owned\\x07 \\ud800'\n"
+           "    print('\\x1b[31mred\\udcff')\n"
+           "    return x\n")
+    fn = compile_controller(src, isolation=mode)
+    try:
+        fn(np.zeros(3))
+        phase, printed = fn.get_global("phase"), list(fn.printed)[-1]
+    finally:
+        fn.close()
+    assert phase == "\\x1b[2J\\x1b]0;owned\\x07 \\ud800" and phase.isprintable()
+    assert printed.isprintable() and "\x1b" not in printed and "\\udcff" in printed
+    phase.encode("utf-8")  # printable and encodable: the report can be written

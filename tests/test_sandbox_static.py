@@ -1,5 +1,6 @@
 """Static checks: hostile code is refused before any of it runs, with one-line errors that name the rule and
 the line but never echo the code."""
+import numpy as np
 import pytest
 
 from torchrl_rlingua.sandbox import (ControllerTimeoutError, SandboxResourceError, UnsafeCodeError, check_source,
@@ -47,6 +48,19 @@ REFUSED = {
     "huge_fstring_width": ("def controller(x):\n    return f'{1:>999999999}'", "format-width"),
     "catch_base_exception": ("def controller(x):\n    try:\n        pass\n    except BaseException:\n        return x",
                              "unknown-name"),
+    # the guards skip calls on module names: an array under one would call its methods unguarded
+    "np_as_parameter": ("def scale(np):\n    return np.prod(dtype='O')\ndef controller(x):\n    return scale(x)",
+                        "module-shadowed"),
+    "alias_as_input": ("import numpy as x\ndef controller(x):\n    return x.repeat(10**9)", "module-shadowed"),
+    "math_as_loop_target": ("def controller(x):\n    for math in [x]:\n        pass\n    return x", "module-shadowed"),
+    "np_as_global": ("def controller(x):\n    global np\n    np = x\n    return x", "module-shadowed"),
+    "np_as_lambda_arg": ("f = lambda np: np.sum()\ndef controller(x):\n    return x", "module-shadowed"),
+    # accepted by the parser, refused by the compiler
+    "module_nonlocal": ("nonlocal q\ndef controller(x):\n    return x", "syntax"),
+    "duplicate_argument": ("def controller(x, x):\n    return x", "syntax"),
+    "return_outside_function": ("def controller(x):\n    return x\nreturn 1", "syntax"),
+    "break_outside_loop": ("def controller(x):\n    break\n    return x", "syntax"),
+    "walrus_rebinds_loop_variable": ("def controller(x):\n    w = [i := 0 for i in range(3)]\n    return x", "syntax"),
 }
 
 
@@ -104,6 +118,36 @@ def test_entry_and_inputs_checks():
     assert info.value.rule == "entry-signature" and "cube_colour" in str(info.value)
     with pytest.raises(UnsafeCodeError, match="syntax"):
         check_source("def controller(x)\n    return x")
+
+
+def test_module_aliases_themselves_are_fine():
+    source = ("import numpy as np\nimport math as m\nfrom numpy import linalg as la\n"
+              "def controller(x):\n    import numpy as np\n    return np.clip(x * m.pi, -1, 1) / (1 + la.norm(x))")
+    check_source(source)
+
+
+@pytest.mark.parametrize("mode", ["inprocess", "subprocess"])
+def test_chained_comparisons_keep_python_semantics_everywhere(mode):
+    """Chains are rewritten into guarded pairs; they must also work where a walrus is refused (a
+    comprehension's iterable, a lambda default) and evaluate each operand at most once."""
+    source = """
+CALLS = []
+def middle(v):
+    CALLS.append(v)
+    return v
+def controller(x):
+    a = [j for j in [k for k in range(5) if 0 < k < 3]]
+    b = (lambda t=0 < 1 < 2: t)()
+    CALLS.clear()
+    c = 0 < middle(1) < 2 < middle(3)
+    once = len(CALLS)
+    d = 5 < middle(1) < middle(9)
+    short = len(CALLS) - once
+    e = None is None is not x
+    return np.array([len(a), b, c, once, d, short, e, 1 <= x[0] <= 2 != 3], dtype=float)
+"""
+    fn = compile_controller(source, isolation=mode)
+    assert fn(np.array([1.5])).tolist() == [2, 1, 1, 2, 0, 1, 1, 1]
 
 
 def test_too_deep_or_too_large_code_is_refused_not_crashing_the_checker():

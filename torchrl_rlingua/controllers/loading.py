@@ -6,7 +6,8 @@ import re
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
-from ..sandbox import compile_controller
+from ..sandbox import SandboxIsolationError, UnsafeCodeError, compile_controller
+from ..sandbox.errors import controller_error_summary
 from ..tasks import TaskSpec, get_task, resolve_ref
 
 __all__ = ["UnknownVariantError", "ControllerFileError", "load_controller_file", "load_task_controller",
@@ -18,7 +19,8 @@ class UnknownVariantError(ValueError):
 
 
 class ControllerFileError(ValueError):
-    """A controller file that is not Python source text."""
+    """A controller file that cannot be used: not Python source text, or its module body fails
+    (raises, runs past its time limit or allocates past its memory limit)."""
 
 
 def read_controller_source(path) -> str:
@@ -63,7 +65,8 @@ def load_controller_file(
     ``# rlingua-task:`` header), else the ``# rlingua-inputs:`` header; a file with none of these is
     compiled without the input check. The task's code-template primitives (if it has any) are
     exposed by name. Nothing in the file runs outside the sandbox; refused code raises
-    :class:`~torchrl_rlingua.sandbox.UnsafeCodeError`.
+    :class:`~torchrl_rlingua.sandbox.UnsafeCodeError`, and a module body that fails raises
+    :class:`ControllerFileError` with the sandbox's error as its cause.
     """
     path = Path(path)
     source = read_controller_source(path)
@@ -76,7 +79,12 @@ def load_controller_file(
         inputs = header.get("inputs")
     if "allowed_names" not in sandbox_kwargs:
         sandbox_kwargs["allowed_names"] = _primitives(spec)
-    fn = compile_controller(source, entry=entry, inputs=inputs, **sandbox_kwargs)
+    try:
+        fn = compile_controller(source, entry=entry, inputs=inputs, **sandbox_kwargs)
+    except (UnsafeCodeError, SandboxIsolationError):
+        raise
+    except Exception as err:  # noqa: BLE001 - the file's module body failed (rebuilt by the sandbox)
+        raise ControllerFileError(f"{path}: {controller_error_summary(f'{type(err).__name__}: {err}', source)}") from err
     fn.path = str(path)
     return fn
 

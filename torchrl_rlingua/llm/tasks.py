@@ -140,7 +140,8 @@ def load_family(name_or_path) -> Family:
         path = FAMILIES_DIR / f"{name_or_path}.toml"
     if not path.is_file():
         known = sorted(p.stem for p in FAMILIES_DIR.glob("*.toml"))
-        raise TaskFileError(f"no robot family file {path} (known families: {known})")
+        raise TaskFileError(f"no robot family file {path} (known families: {known}; a family of your own is "
+                            f"a path in the task file, e.g. family = \"my_robot.toml\", beside it)")
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as err:
@@ -189,7 +190,10 @@ def load_task(task: str, *, design: Optional[str] = None, task_file=None) -> Pro
     name = data.get("task")
     if not isinstance(name, str):
         raise TaskFileError(f"{path}: needs a string 'task = ...'")
-    family = load_family(data.get("family", "panda"))
+    family_ref = data.get("family", "panda")
+    if isinstance(family_ref, str) and Path(family_ref).suffix and not Path(family_ref).is_absolute():
+        family_ref = path.parent / family_ref  # a family file of the user's own, beside the task file
+    family = load_family(family_ref)
     design = design or data.get("design", "human_feedback")
     if design not in DESIGNS:
         raise TaskFileError(f"{path}: design must be one of {DESIGNS}, got {design!r}")

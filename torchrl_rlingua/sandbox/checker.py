@@ -3,9 +3,10 @@ from __future__ import annotations
 
 import ast
 import re
+import warnings
 from typing import Any, Mapping, Optional, Sequence
 
-from .errors import UnsafeCodeError, Violation
+from .errors import CODE_FILENAME, UnsafeCodeError, Violation
 import numpy as np
 
 from .policy import (_ALLOWED_NODES, _EXCEPTIONS, _GUARDED_BUILTINS, _LINALG, _MATH, _NODE_NAMES, _NP_CONSTS, _NP_FUNCS,
@@ -88,6 +89,31 @@ def _module_aliases(tree: ast.AST) -> dict:
                 if full in ALLOWED_IMPORTS:
                     aliases[a.asname or a.name] = full
     return aliases
+
+
+def _module_shadowing(tree: ast.AST, lines: list) -> list:
+    """A module's name (``np``, ``math`` or an import alias) bound any other way: the guards skip calls
+    on module names, so an array under such a name would call its methods unguarded."""
+    modules = set(_module_aliases(tree))
+    found = []
+
+    def add(name, node):
+        lineno = getattr(node, "lineno", None)
+        found.append(Violation("module-shadowed", f"{name!r} names a module and cannot be rebound "
+                                                  "(as a parameter, variable, loop target or function)",
+                               lineno, getattr(node, "col_offset", None),
+                               lines[lineno - 1] if lineno and lineno <= len(lines) else ""))
+
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name) and not isinstance(node.ctx, ast.Load) and node.id in modules:
+            add(node.id, node)
+        elif isinstance(node, ast.arg) and node.arg in modules:
+            add(node.arg, node)
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and node.name in modules:
+            add(node.name, node)
+        elif isinstance(node, ast.ExceptHandler) and node.name in modules:
+            add(node.name, node)
+    return found
 
 
 class _Checker(ast.NodeVisitor):
@@ -325,9 +351,25 @@ def check_source(
         checker.visit(tree)
     except RecursionError:
         raise UnsafeCodeError([Violation("too-complex", "code is nested too deeply to check")]) from None
-    violations = checker.violations + _check_entry(tree, entry, inputs, lines)
+    violations = checker.violations + _check_entry(tree, entry, inputs, lines) + _module_shadowing(tree, lines)
     if violations:
         violations.sort(key=lambda v: (v.lineno or 0))
         raise UnsafeCodeError(violations)
+    _check_compiles(source, lines)
     return tree
+
+
+def _check_compiles(source: str, lines: list) -> None:
+    """Errors the parser accepts but the compiler refuses (``return`` outside a function, duplicate
+    arguments, a module-level ``nonlocal``, ...), as one-line violations instead of a SyntaxError."""
+    try:
+        with warnings.catch_warnings():  # the code's SyntaxWarnings are not the host's to print
+            warnings.simplefilter("ignore")
+            compile(source, CODE_FILENAME, "exec", dont_inherit=True)
+    except SyntaxError as err:
+        line = err.text or (lines[err.lineno - 1] if err.lineno and err.lineno <= len(lines) else "")
+        raise UnsafeCodeError([Violation("syntax", f"invalid Python: {err.msg}", err.lineno, err.offset,
+                                         (line or "").rstrip("\n"))]) from None
+    except (ValueError, RecursionError, MemoryError) as err:
+        raise UnsafeCodeError([Violation("syntax", f"cannot compile: {err}")]) from None
 

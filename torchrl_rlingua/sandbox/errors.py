@@ -20,6 +20,7 @@ MAX_ERROR_CHARS = 1500
 #: the file name controller code is compiled under (tracebacks and messages point at it)
 CODE_FILENAME = "<llm-controller>"
 _CODE_FRAME = re.compile(r'File "' + re.escape(CODE_FILENAME) + r'", line (\d+)')
+_CODE_FRAME_NOTE = re.compile(r'\s*\(File "' + re.escape(CODE_FILENAME) + r'", line \d+(, in [^)]*)?\)')
 
 
 def controller_error_summary(text: Optional[str], source: Optional[str] = None) -> str:
@@ -34,12 +35,16 @@ def controller_error_summary(text: Optional[str], source: Optional[str] = None) 
         n = int(frames[-1])
         src = source.splitlines()
         if 0 < n <= len(src):
-            return f"{last} (at line {n}: {src[n - 1].strip()})"
+            return f"{_CODE_FRAME_NOTE.sub('', last)} (at line {n}: {bounded_text(src[n - 1].strip(), 200)})"
     return last
 
 
+_ESCAPES = {9: "\\t", 10: "\\n", 13: "\\r"}
+
+
 def bounded_text(text: str, limit: int = 200) -> str:
-    """``text`` on one line, control characters escaped, at most ``limit`` characters."""
+    """``text`` on one line, control characters (terminal escapes), bidi controls and lone surrogates
+    escaped, at most ``limit`` characters."""
     if not isinstance(text, str):
         text = str(type(text).__name__)
     head = text[: limit + 1]
@@ -48,8 +53,9 @@ def bounded_text(text: str, limit: int = 200) -> str:
     out = []
     for ch in head:
         o = ord(ch)
-        if o < 32 or o == 127 or 0x80 <= o < 0xA0 or 0x2028 <= o <= 0x2029 or 0x202A <= o <= 0x202E or 0x2066 <= o <= 0x2069:
-            out.append(ch.encode("unicode_escape").decode("ascii") if o < 0x10000 else "?")
+        if o < 32 or o == 127 or 0x80 <= o < 0xA0 or 0x2028 <= o <= 0x2029 or 0x202A <= o <= 0x202E or 0x2066 <= o <= 0x2069 \
+                or 0xD800 <= o <= 0xDFFF:  # lone surrogates cannot even be printed
+            out.append(_ESCAPES.get(o) or (f"\\x{o:02x}" if o < 0x100 else f"\\u{o:04x}"))  # no codec: works in the worker
         else:
             out.append(ch)
     s = "".join(out)

@@ -28,6 +28,7 @@ namespace: restricted builtins, proxies for ``np``/``math``, and the ``__rl_*__`
 from __future__ import annotations
 
 import builtins
+import functools
 import gc
 import math
 import operator
@@ -53,6 +54,11 @@ _SCALARS = frozenset({float, bool, complex, np.float64, np.float32, np.float16, 
 _HASHED = (set, frozenset, dict)
 _SMALL_BYTES = 32 << 10           # allocations below this are not charged (speed)
 _PCT_WIDTH = None                 # compiled lazily (re)
+_PCT_NUMBERS = None               # the widths and precisions of every %-format spec, compiled lazily
+_SEQ_TYPES = (list, tuple, str, bytes, bytearray)
+_WHERE_NEEDS_OUT = ("where= without out= leaves the unselected elements uninitialised; pass out=, "
+                    "e.g. out=np.zeros_like(x)")
+_INT_TYPES = (int, np.integer)
 _LINALG_FLOPS = 5e7               # largest n^3-style linear algebra call
 _MATMUL_FLOPS = 2e8
 _CMP_WORK = 2e7                   # element comparisons one comparison of containers may cost
@@ -137,6 +143,17 @@ class _GIter:
         return "<sandboxed iterator>"
 
 
+def take_elems(a, indices, axis) -> int:
+    """The number of elements of ``np.take(a, indices, axis)``, before it is made."""
+    n = int(np.size(indices))
+    if axis is None:
+        return n
+    shape = np.shape(a)
+    if type(axis) is not int and not isinstance(axis, np.integer) or not -len(shape) <= int(axis) < len(shape):
+        return n
+    return n * (_prod(shape) // max(shape[int(axis)], 1))
+
+
 def _prod(shape) -> int:
     n = 1
     for d in shape:
@@ -148,11 +165,12 @@ class Guards:
     """The functions the rewritten code calls. One instance per compiled controller."""
 
     def __init__(self, lim: Mapping[str, Any]):
-        global _PCT_WIDTH
+        global _PCT_WIDTH, _PCT_NUMBERS
         if _PCT_WIDTH is None:
             import re
 
             _PCT_WIDTH = re.compile(r"%(\([^)]*\))?[-+ #0]*(\*|\d{4,}|\d*\.(\*|\d{4,}))")
+            _PCT_NUMBERS = re.compile(r"%(?:\([^)]*\))?[-+ #0]*(\d*)(?:\.(\d*))?[hlL]?[diouxXeEfFgGcrsa%]")
         st = self.st = State()
         self.lim = dict(lim)
         max_obj = self.max_obj = int(lim["max_object_bytes"])
@@ -462,6 +480,8 @@ class Guards:
             t = type(s)
             if t is str:
                 return 1 if s.isascii() else 4
+            if t is bytes or t is bytearray:
+                return 1
             return 8
 
         def logical_len(s):
@@ -484,12 +504,12 @@ class Guards:
                 if ta is int and tb is int:
                     if a.bit_length() + b.bit_length() > max_bits:
                         fail(SandboxResourceError, f"integer product would exceed {max_bits} bits")
-                elif (ta in (list, tuple, str)) and tb in _INTS:
+                elif ta in _SEQ_TYPES and isinstance(b, _INT_TYPES):
                     charge(logical_len(a) * max(int(b), 0) * seq_item_bytes(a), f"a {ta.__name__} repeated {int(b)} times")
-                elif (tb in (list, tuple, str)) and ta in _INTS:
+                elif tb in _SEQ_TYPES and isinstance(a, _INT_TYPES):
                     charge(logical_len(b) * max(int(a), 0) * seq_item_bytes(b), f"a {tb.__name__} repeated {int(a)} times")
             elif op is operator.add or op is operator.iadd:
-                if ta in (list, tuple, str) and tb in (list, tuple, str):
+                if ta in _SEQ_TYPES and tb in _SEQ_TYPES:
                     n = len(a) + len(b)
                     if n > 1024:
                         charge(n * max(seq_item_bytes(a), seq_item_bytes(b)), f"a concatenated {ta.__name__}")
@@ -501,10 +521,20 @@ class Guards:
                 if ta is int and tb is int and b > 0 and a.bit_length() + b > max_bits:
                     fail(SandboxResourceError, f"integer shift would exceed {max_bits} bits")
             elif op is operator.mod or op is operator.imod:
-                if ta is str:
-                    if _PCT_WIDTH.search(a):
+                if ta is str or ta is bytes or ta is bytearray:
+                    fmt = a if ta is str else bytes(a).decode("latin-1")
+                    if _PCT_WIDTH.search(fmt):
                         fail(SandboxResourceError, "%-format widths above 999 are not allowed")
-                    cost = len(a) + (sum(str_cost(v) for v in b) if tb is tuple else str_cost(b))
+                    specs = fmt.count("%")
+                    if tb is tuple:
+                        value = sum(str_cost(v) for v in b)
+                    elif tb is dict:  # every spec may name the largest value
+                        value = max((str_cost(v) for v in b.values()), default=0) * specs
+                    else:
+                        value = str_cost(b)
+                    cost = len(fmt) + value + specs * 1998  # widths and precisions are at most 999
+                    if cost > _SMALL_BYTES and specs <= 4096:
+                        cost = len(fmt) + value + sum(int(w or 0) + int(p or 0) for w, p in _PCT_NUMBERS.findall(fmt))
                     if cost > _SMALL_BYTES:
                         charge(cost, "a %-formatted string")
             elif op in (operator.or_, operator.and_, operator.sub, operator.xor, operator.ior, operator.iand,
@@ -548,8 +578,9 @@ class Guards:
                 ta, tb = type(a), type(b)
                 if ta in fast and tb in fast:
                     return op(a, b)
-                if ta is _ndarray:  # small numeric arrays with arrays or floats: nothing to check
-                    if (tb is _ndarray and b.size <= 512 or tb in _SCALARS) and a.size <= 512:
+                if ta is _ndarray:  # small numeric vectors with vectors or floats: nothing to check
+                    if (tb is _ndarray and b.size <= 512 and b.ndim <= 1 and a.ndim <= 1 or tb in _SCALARS) \
+                            and a.size <= 512:
                         return op(a, b)
                 elif tb is _ndarray and ta in _SCALARS and b.size <= 512:
                     return op(a, b)
@@ -604,6 +635,19 @@ class Guards:
 
         self.cmps["in"] = g_in
         self.cmps["notin"] = lambda a, b: not g_in(a, b)
+        pairs = {**self.cmps, "is": operator.is_, "isnot": operator.is_not}
+
+        def chain(ops, left, *rights):
+            """``left op0 rights[0]() op1 rights[1]() ...`` with Python's short-circuit semantics."""
+            for op, right in zip(ops, rights):
+                right = right()
+                result = pairs[op](left, right)
+                if not result:
+                    return result
+                left = right
+            return result
+
+        self.chain = chain
 
         # -- subscripts -----------------------------------------------------------------------------
         def getitem(o, i):
@@ -713,7 +757,28 @@ class Guards:
                     cv(args[0])
                 return o.fill(*args)
             check_args(args, kw)
-            if o.nbytes > _SMALL_BYTES and name in ("copy", "flatten", "clip", "round", "cumsum", "cumprod", "take",
+            if name == "take":
+                charge(take_elems(o, args[0] if args else kw.get("indices"),
+                                  args[1] if len(args) > 1 else kw.get("axis")) * o.itemsize, "ndarray.take")
+            elif name == "clip":
+                if "where" in kw and kw.get("out") is None:
+                    raise TypeError(_WHERE_NEEDS_OUT)
+                shapes = [o.shape] + [np.shape(a) for a in (*args, kw.get("min"), kw.get("max")) if a is not None]
+                try:
+                    n = _prod(np.broadcast_shapes(*shapes))
+                except ValueError:
+                    n = o.size
+                charge(n * 16, "ndarray.clip")
+            elif name == "nonzero":
+                charge(int(np.count_nonzero(o)) * max(o.ndim, 1) * 8, "the indices of nonzero elements")
+            elif name == "choose":
+                choices = args[0] if args else kw.get("choices", ())
+                shapes = [o.shape] + [np.shape(c) for c in (choices if type(choices) in (list, tuple) else [choices])]
+                try:
+                    charge(_prod(np.broadcast_shapes(*shapes)) * 16, "ndarray.choose")
+                except ValueError:
+                    pass
+            if o.nbytes > _SMALL_BYTES and name in ("copy", "flatten", "round", "cumsum", "cumprod",
                                                     "compress", "choose", "diagonal", "conj", "conjugate"):
                 charge(o.nbytes * 2, f"ndarray.{name}")
             return check_result(getattr(o, name)(*args, **kw))
@@ -737,6 +802,9 @@ class Guards:
                         charge(len(o) * 12, f"str.{name}")
                 return getattr(o, name)(*args, **kw)
             if t is list:
+                if name == "append" or name == "insert":
+                    stored(args[-1] if args else None)
+                    return getattr(o, name)(*args, **kw)
                 if name == "extend":
                     other = args[0] if args else ()
                     if type(other) is _GIter:
@@ -794,20 +862,42 @@ class Guards:
 
         _SEQS = (str, list, tuple, dict, set, frozenset)
 
+        def stored(v):
+            """A value kept in a container (appended, or stored by subscript): its size counts towards the
+            state that is measured across calls, even when it was made on an uncharged fast path."""
+            t = type(v)
+            if t is _ndarray:
+                charge(v.nbytes, "a stored array")
+            elif (t is list or t is tuple or t is dict or t is set) and len(v) > 64:
+                charge(len(v) * 8, f"a stored {t.__name__}")
+            return v
+
+        self.stored = stored
+
         def mcall(o, name, /, *args, **kw):
             t = type(o)
             if t is _ndarray:
                 return nd_method(o, name, args, kw)
             if t in _SEQS:
                 return seq_method(o, name, args, kw)
+            if (t is bytes or t is bytearray) and name == "join":
+                parts = list(args[0]) if args else []
+                charge(len(o) * len(parts) + sum(len(p) for p in parts if type(p) in (bytes, bytearray)), "joined bytes")
+                return o.join(parts)
+            if isinstance(o, _generic):  # a numpy scalar has the array methods, unguarded: call them on a 0-d array
+                r = nd_method(np.asarray(o), name, args, kw)
+                return r[()] if type(r) is _ndarray and r.ndim == 0 else r
+            if isinstance(o, type):  # an unbound method, ``np.float64.repeat(x, n)``: as ``x.repeat(n)``
+                if not args or not isinstance(args[0], o):
+                    raise TypeError(f"call {bounded_text(name, 40)} on a value, not on its type")
+                return mcall(args[0], name, *args[1:], **kw)
             return getattr(o, name)(*args, **kw)
 
         def attr(o, name):
             t = type(o)
             value = getattr(o, name)
-            if t is _ndarray or t in _SEQS:
-                if callable(value):
-                    return lambda *a, **k: mcall(o, name, *a, **k)
+            if (t is _ndarray or t in _SEQS or isinstance(o, (_generic, type))) and callable(value):
+                return lambda *a, **k: mcall(o, name, *a, **k)
             return value
 
         self.mcall, self.attr = mcall, attr
@@ -1024,8 +1114,12 @@ class Guards:
     def _np_guard(self, fn, name, estimate=None, kw_allowed=NP_KEYWORDS):
         check_args, check_result, charge = self.check_args, self.check_result, self.charge
 
+        needs_out = isinstance(fn, np.ufunc) or name == "clip"
+
         def guarded(*args, **kwargs):
             n = check_args(args, kwargs, kw_allowed)
+            if needs_out and "where" in kwargs and kwargs.get("out") is None:
+                raise TypeError(_WHERE_NEEDS_OUT)
             if estimate is not None:
                 estimate(args, kwargs)
             elif n * 8 > _SMALL_BYTES:
@@ -1069,6 +1163,8 @@ class Guards:
             charge(n * itemsize(dt, np.asarray(proto).itemsize if type(proto) is _ndarray else 8), "an array")
 
         def est_arange(args, kw):
+            args = [a.item() if type(a) is _ndarray and a.ndim == 0 else a for a in args]
+            kw = {k: (v.item() if type(v) is _ndarray and v.ndim == 0 else v) for k, v in kw.items()}
             nums = [a for a in args if isinstance(a, (int, float, np.number)) and not isinstance(a, bool)]
             start, stop, step = 0, None, 1
             if len(nums) == 1:
@@ -1086,7 +1182,12 @@ class Guards:
 
         def est_linspace(args, kw):
             num = kw.get("num", args[2] if len(args) > 2 else 50)
-            charge(max(int(num), 0) * 8, "np.linspace")
+            ends = [np.shape(e) for e in (args[:2] or (kw.get("start"), kw.get("stop")))]
+            try:
+                n = _prod(np.broadcast_shapes(*ends))
+            except ValueError:
+                n = 1
+            charge(max(int(num), 0) * max(n, 1) * 8, "np.linspace")
 
         def est_eye(args, kw):
             n = args[0] if args else kw.get("N", 1)
@@ -1164,7 +1265,13 @@ class Guards:
         def est_append(args, kw):
             charge(sum(int(np.size(a)) if type(a) is _ndarray else cv(a) for a in args[:2]) * 16, "np.append")
 
+        def est_nonzero(args, kw):
+            a = args[0] if args else kw.get("a")
+            if type(a) is _ndarray:
+                charge(int(np.count_nonzero(a)) * max(a.ndim, 1) * 8, "the indices of nonzero elements")
+
         estimates = {
+            "nonzero": est_nonzero, "argwhere": est_nonzero, "flatnonzero": est_nonzero,
             "zeros": est_create(1), "ones": est_create(1), "empty": est_create(1), "full": est_create(2),
             "zeros_like": est_like, "ones_like": est_like, "empty_like": est_like, "full_like": est_like,
             "arange": est_arange, "linspace": est_linspace, "eye": est_eye, "identity": est_identity,
@@ -1198,9 +1305,9 @@ class Guards:
         return SafeModule("numpy", ns)
 
     def _linalg_proxy(self) -> SafeModule:
-        fail, guard = self.fail, self._np_guard
+        fail, guard, charge = self.fail, self._np_guard, self.charge
 
-        def est(args, kw):
+        def est(args, kw, name=""):
             for a in args[:2]:
                 if type(a) is _ndarray:
                     if a.ndim < 2:
@@ -1213,8 +1320,13 @@ class Guards:
                     batch = _prod(s[:-2])
                     if batch * m * n * min(m, n) > _LINALG_FLOPS:
                         fail(SandboxResourceError, f"linear algebra on a {s} array is too expensive for a controller")
+                    full = (name == "svd" and kw.get("full_matrices", args[1] if len(args) > 1 else True) is not False
+                            or name == "qr" and kw.get("mode", args[1] if len(args) > 1 else "reduced") == "complete")
+                    if full:  # svd's u and vh, qr's complete q: m x m and n x n, larger than the input
+                        charge(batch * (m * m + n * n) * 8, f"np.linalg.{name}'s full factors")
 
-        ns = {n: guard(getattr(np.linalg, n), f"linalg.{n}", est) for n in _LINALG if hasattr(np.linalg, n)}
+        ns = {n: guard(getattr(np.linalg, n), f"linalg.{n}", functools.partial(est, name=n))
+              for n in _LINALG if hasattr(np.linalg, n)}
         ns["LinAlgError"] = np.linalg.LinAlgError
         return SafeModule("numpy.linalg", ns)
 
@@ -1229,6 +1341,13 @@ class Guards:
                 size = kw.get("size", args[size_pos] if len(args) > size_pos else None)
                 if size is not None:
                     charge(shape_elems(size) * 8, f"np.random.{name}")
+                else:  # the parameters' broadcast shape
+                    shapes = [np.shape(a) for a in (*args[:size_pos], *kw.values())]
+                    try:
+                        n = _prod(np.broadcast_shapes(*shapes)) if shapes else 1
+                    except ValueError:
+                        return
+                    charge(n * 8, f"np.random.{name}")
             return self._np_guard(fn, f"random.{name}", est)
 
         def dims(name):

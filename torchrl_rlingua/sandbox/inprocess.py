@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import inspect
 import threading
+import warnings
 from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
@@ -113,11 +114,11 @@ def _sanitize_global(v):
     if isinstance(v, np.generic) and v.dtype in ALLOWED_DTYPES:
         return v.item()
     if t is str:
-        return v if len(v) <= 1000 else None
+        return bounded_text(v, 1000) if len(v) <= 1000 else None
     if t is np.ndarray and v.dtype in ALLOWED_DTYPES and v.size <= MAX_OUTPUT_NUMBERS:
         return v.copy()
     if t in (list, tuple) and len(v) <= 1000 and all(type(e) in (bool, int, float, str) for e in v):
-        return t(v)
+        return t(bounded_text(e, 1000) if type(e) is str else e for e in v)
     return None
 
 
@@ -136,6 +137,8 @@ def build_namespace(guards: Guards, allowed_names: Mapping[str, Any]) -> tuple[d
         "__rl_tup__": guards.tup,
         "__rl_va__": guards.va,
         "__rl_fmt__": guards.fmt,
+        "__rl_chain__": guards.chain,
+        "__rl_store__": guards.stored,
         "__rl_slice__": slice,
         "np": np_proxy,
         "numpy": np_proxy,
@@ -171,7 +174,13 @@ def compile_inprocess(source: str, *, entry: str = "controller", inputs: Optiona
     allowed = dict(allowed_names or {})
     tree = check_source(source, entry=entry, inputs=inputs, allowed_names=allowed, limits=lim)
     tree = rewrite(tree, _module_aliases(tree))
-    code = compile(tree, CODE_FILENAME, "exec")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            code = compile(tree, CODE_FILENAME, "exec")
+    except SyntaxError as err:  # code that compiles as written but not once guarded
+        raise UnsafeCodeError([Violation("unsupported", f"the sandbox cannot run this construct: {err.msg}",
+                                         err.lineno)]) from None
     guards = Guards(lim)
     ns, reserved = build_namespace(guards, allowed)
     guards.begin(lim["module_time_limit"], "module body")

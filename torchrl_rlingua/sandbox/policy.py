@@ -118,7 +118,7 @@ NDARRAY_METHODS = frozenset("""astype sum mean max min argmax argmin clip copy c
 nonzero prod put ravel repeat reshape round searchsorted sort argsort squeeze std var swapaxes take tolist
 trace transpose all any choose compress conj conjugate diagonal partition argpartition""".split())
 #: methods of str/list/dict/set guarded for size or cost
-CONTAINER_METHODS = frozenset("""join extend count index remove upper lower strip lstrip rstrip title capitalize
+CONTAINER_METHODS = frozenset("""append insert join extend count index remove upper lower strip lstrip rstrip title capitalize
 swapcase casefold split rsplit splitlines items union intersection difference symmetric_difference update
 intersection_update difference_update symmetric_difference_update issubset issuperset isdisjoint""".split())
 HOOKED_ATTRIBUTES = NDARRAY_METHODS | CONTAINER_METHODS

@@ -2,9 +2,10 @@
 routed through the guards (``__rl_*__`` names in the controller's namespace, see :mod:`guards`).
 
 * ``a + b`` -> ``__rl_add__(a, b)`` (every binary operator; ``x += y`` -> ``x = __rl_iadd__(x, y)``);
-* ``a < b`` -> ``__rl_lt__(a, b)``, ``a in b`` -> ``__rl_in__(a, b)``; chained comparisons become a
-  chain of guarded pairs (middle operands evaluated once);
-* ``x[i]`` (load) -> ``__rl_getitem__(x, i)``;
+* ``a < b`` -> ``__rl_lt__(a, b)``, ``a in b`` -> ``__rl_in__(a, b)``; ``a < b <= c`` ->
+  ``__rl_chain__(("lt", "le"), a, lambda: b, lambda: c)`` (guarded pairs, operands evaluated lazily, once);
+* ``x[i]`` (load) -> ``__rl_getitem__(x, i)``; ``x[i] = v`` -> ``x[i] = __rl_store__(v)`` (what a
+  container keeps counts towards the state measured across calls);
 * ``x.m(...)`` / ``x.m`` for the hooked method names -> ``__rl_mcall__(x, "m", ...)`` /
   ``__rl_attr__(x, "m")`` (not for ``np.``/``math.`` functions, which are guarded already);
 * ``(a, b)`` with a non-constant element -> ``__rl_tup__((a, b))`` (nesting depth);
@@ -15,7 +16,6 @@ routed through the guards (``__rl_*__`` names in the controller's namespace, see
 from __future__ import annotations
 
 import ast
-import itertools
 
 from .policy import HOOKED_ATTRIBUTES
 
@@ -26,7 +26,12 @@ _BINOP_NAMES = {
 }
 _CMP_NAMES = {ast.Lt: "lt", ast.LtE: "le", ast.Gt: "gt", ast.GtE: "ge", ast.Eq: "eq", ast.NotEq: "ne",
               ast.In: "in", ast.NotIn: "notin"}
+_CHAIN_NAMES = {**_CMP_NAMES, ast.Is: "is", ast.IsNot: "isnot"}
 _TICK = "__rl_tick__"
+
+
+def _NO_ARGS() -> ast.arguments:
+    return ast.arguments(posonlyargs=[], args=[], vararg=None, kwonlyargs=[], kw_defaults=[], kwarg=None, defaults=[])
 
 
 def _name(name: str, like: ast.AST) -> ast.Name:
@@ -49,7 +54,6 @@ def _tick_stmt(like: ast.AST) -> ast.Expr:
 class _Rewriter(ast.NodeTransformer):
     def __init__(self, module_aliases=None):
         self.modules = set(module_aliases or {"np", "numpy", "math"})
-        self._tmp = itertools.count(1)
 
     def _is_module(self, node) -> bool:
         if isinstance(node, ast.Name):
@@ -76,17 +80,11 @@ class _Rewriter(ast.NodeTransformer):
 
         if len(ops) == 1:
             return pair(ops[0], node.left, node.comparators[0])
-        # a < b < c  ->  __rl_lt__(a, (t := b)) and __rl_lt__(t, c)
-        values, left = [], node.left
-        for i, (op, right) in enumerate(zip(ops, node.comparators)):
-            if i < len(ops) - 1:
-                tmp = f"__rl_t{next(self._tmp)}__"
-                bound = ast.copy_location(ast.NamedExpr(target=ast.Name(id=tmp, ctx=ast.Store()), value=right), right)
-                values.append(pair(op, left, bound))
-                left = _name(tmp, right)
-            else:
-                values.append(pair(op, left, right))
-        return ast.copy_location(ast.BoolOp(op=ast.And(), values=values), node)
+        # a < b < c  ->  __rl_chain__(("lt", "lt"), a, lambda: b, lambda: c): each operand evaluated at
+        # most once and only while the chain holds (a walrus would be refused in a comprehension's iterable)
+        names = ast.Tuple(elts=[ast.Constant(_CHAIN_NAMES[type(op)]) for op in ops], ctx=ast.Load())
+        thunks = [ast.copy_location(ast.Lambda(args=_NO_ARGS(), body=right), right) for right in node.comparators]
+        return _call("__rl_chain__", [names, node.left, *thunks], node)
 
     def visit_AugAssign(self, node):
         self.generic_visit(node)
@@ -106,6 +104,12 @@ class _Rewriter(ast.NodeTransformer):
             load = _call("__rl_getitem__", [target.value, idx], target)
         ast.copy_location(load, target)
         return ast.copy_location(ast.Assign(targets=[target], value=_call(name, [load, node.value], node)), node)
+
+    def visit_Assign(self, node):
+        self.generic_visit(node)
+        if any(isinstance(t, ast.Subscript) for t in node.targets):
+            node.value = _call("__rl_store__", [node.value], node.value)
+        return node
 
     # -- subscripts, attributes, calls ----------------------------------------------------------
     def visit_Subscript(self, node):

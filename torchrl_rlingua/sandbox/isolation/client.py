@@ -465,8 +465,10 @@ class WorkerController:
         g = reply.get("g")
         if isinstance(g, dict):
             for k, v in list(g.items())[:8]:
-                if v is None or isinstance(v, (bool, int, float)) or (isinstance(v, str) and len(v) <= 64):
+                if v is None or isinstance(v, (bool, int, float)):
                     self._globals[k] = v
+                elif isinstance(v, str) and len(v) <= 64:
+                    self._globals[k] = bounded_text(v, 64)
         p = reply.get("p")
         if isinstance(p, list):
             for line in p[:5]:
@@ -530,8 +532,10 @@ class WorkerController:
                 return default
             reply = self._exchange({"op": "global", "name": str(name)[:80]}, cpu_budget=GRACE_CPU_S, during="reading a global")
             v = reply.get("r")
-        if v is None or isinstance(v, (bool, int, float)) or (isinstance(v, str) and len(v) <= 64):
+        if v is None or isinstance(v, (bool, int, float)):
             return default if v is None else v
+        if isinstance(v, str) and len(v) <= 64:
+            return bounded_text(v, 64)
         return default
 
     def _raw_exec(self, code: str, cpu_budget: float = 10.0):
