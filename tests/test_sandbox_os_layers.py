@@ -16,7 +16,9 @@ import numpy as np
 import pytest
 
 from torchrl_rlingua.sandbox import SandboxIsolationError, compile_controller, isolation_report
+from torchrl_rlingua.sandbox.isolation.client import WORKER_ENV, WorkerController, worker_env
 from torchrl_rlingua.sandbox.isolation.hardening import LAYERS, landlock_abi
+from torchrl_rlingua.sandbox.policy import SANDBOX_DEFAULTS
 
 pytestmark = pytest.mark.skipif(os.uname().sysname != "Linux", reason="Linux-only isolation")
 ALL = set(LAYERS) - {"empty_env", "pdeathsig"}
@@ -157,6 +159,24 @@ def test_isolation_report_names_every_layer_and_all_apply_here():
         assert report[layer]["verified"] is True, (layer, report[layer])
     if os.geteuid() == 0:
         assert report["uid_drop"]["verified"] is True and "65534" in report["uid_drop"]["detail"]
+
+
+def test_the_worker_gets_only_the_hosts_well_formed_kernel_choices(monkeypatch):
+    """numpy's and OpenBLAS's kernel choices follow the host (so the worker rounds as the host does);
+    nothing else of the host's environment does, and a malformed value is dropped."""
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "Haswell")
+    monkeypatch.setenv("NPY_DISABLE_CPU_FEATURES", "AVX512F; rm -rf /")
+    monkeypatch.setenv("RLINGUA_TEST_SECRET", "sk-host")
+    assert worker_env() == {**WORKER_ENV, "OPENBLAS_CORETYPE": "Haswell"}
+    w = WorkerController({"source": "def controller():\n    return 0.0\n", "entry": "controller", "inputs": None,
+                          "limits": dict(SANDBOX_DEFAULTS), "imports": {}, "consts": {}}, {})
+    try:
+        with open(f"/proc/{w.pid}/environ") as f:
+            env = dict(kv.split("=", 1) for kv in f.read().split("\0") if kv)
+        assert w.layers["empty_env"]["verified"] is True
+    finally:
+        w.close()
+    assert env == {**WORKER_ENV, "OPENBLAS_CORETYPE": "Haswell"}
 
 
 def test_escaped_code_reaches_nothing_with_every_layer(host):

@@ -161,6 +161,19 @@ def _prod(shape) -> int:
     return n
 
 
+def _broadcast_elems(*shapes) -> int | None:
+    """The number of elements of the shapes' broadcast; None where they do not broadcast."""
+    try:
+        return _prod(np.broadcast_shapes(*shapes))
+    except ValueError:
+        return None
+
+
+def _nonzero_index_bytes(a) -> int:
+    """What ``np.nonzero(a)`` and its kin allocate: one int64 index per nonzero element and axis."""
+    return int(np.count_nonzero(a)) * max(a.ndim, 1) * 8
+
+
 class Guards:
     """The functions the rewritten code calls. One instance per compiled controller."""
 
@@ -458,22 +471,13 @@ class Guards:
             if ta is _ndarray and tb is _ndarray:
                 if a.shape == b.shape:
                     return a.size
-                try:
-                    return _prod(np.broadcast_shapes(a.shape, b.shape))
-                except ValueError:
-                    return 0
+                return _broadcast_elems(a.shape, b.shape) or 0
             if ta is _ndarray:
                 if tb is list or tb is tuple:
-                    try:
-                        return _prod(np.broadcast_shapes(a.shape, np.shape(b)))
-                    except ValueError:
-                        return 0
+                    return _broadcast_elems(a.shape, np.shape(b)) or 0
                 return a.size
             if tb is list or tb is tuple:
-                try:
-                    return _prod(np.broadcast_shapes(b.shape, np.shape(a)))
-                except ValueError:
-                    return 0
+                return _broadcast_elems(b.shape, np.shape(a)) or 0
             return b.size
 
         def seq_item_bytes(s):
@@ -686,10 +690,7 @@ class Guards:
                             shapes.append(s)
                     elif te is int or te is slice:
                         consumed += 1
-                try:
-                    idx = _prod(np.broadcast_shapes(*shapes)) if shapes else 1
-                except ValueError:
-                    idx = 0
+                idx = _broadcast_elems(*shapes) or 0
                 rest = _prod(o.shape[consumed:]) if consumed <= o.ndim else 1
                 n = idx * rest * o.itemsize
                 if n > _SMALL_BYTES:
@@ -764,20 +765,14 @@ class Guards:
                 if "where" in kw and kw.get("out") is None:
                     raise TypeError(_WHERE_NEEDS_OUT)
                 shapes = [o.shape] + [np.shape(a) for a in (*args, kw.get("min"), kw.get("max")) if a is not None]
-                try:
-                    n = _prod(np.broadcast_shapes(*shapes))
-                except ValueError:
-                    n = o.size
-                charge(n * 16, "ndarray.clip")
+                n = _broadcast_elems(*shapes)
+                charge((o.size if n is None else n) * 16, "ndarray.clip")
             elif name == "nonzero":
-                charge(int(np.count_nonzero(o)) * max(o.ndim, 1) * 8, "the indices of nonzero elements")
+                charge(_nonzero_index_bytes(o), "the indices of nonzero elements")
             elif name == "choose":
                 choices = args[0] if args else kw.get("choices", ())
                 shapes = [o.shape] + [np.shape(c) for c in (choices if type(choices) in (list, tuple) else [choices])]
-                try:
-                    charge(_prod(np.broadcast_shapes(*shapes)) * 16, "ndarray.choose")
-                except ValueError:
-                    pass
+                charge((_broadcast_elems(*shapes) or 0) * 16, "ndarray.choose")
             if o.nbytes > _SMALL_BYTES and name in ("copy", "flatten", "round", "cumsum", "cumprod",
                                                     "compress", "choose", "diagonal", "conj", "conjugate"):
                 charge(o.nbytes * 2, f"ndarray.{name}")
@@ -1183,11 +1178,8 @@ class Guards:
         def est_linspace(args, kw):
             num = kw.get("num", args[2] if len(args) > 2 else 50)
             ends = [np.shape(e) for e in (args[:2] or (kw.get("start"), kw.get("stop")))]
-            try:
-                n = _prod(np.broadcast_shapes(*ends))
-            except ValueError:
-                n = 1
-            charge(max(int(num), 0) * max(n, 1) * 8, "np.linspace")
+            n = _broadcast_elems(*ends) or 1
+            charge(max(int(num), 0) * n * 8, "np.linspace")
 
         def est_eye(args, kw):
             n = args[0] if args else kw.get("N", 1)
@@ -1229,9 +1221,8 @@ class Guards:
             shapes += [np.shape(v) for k, v in kw.items() if k in ("where", "x", "a_min", "a_max", "min", "max")
                        and (type(v) is _ndarray or type(v) in (list, tuple))]
             if len(shapes) >= 2:
-                try:
-                    n = _prod(np.broadcast_shapes(*shapes))
-                except ValueError:
+                n = _broadcast_elems(*shapes)
+                if n is None:
                     return
             elif shapes:
                 n = _prod(shapes[0])
@@ -1268,7 +1259,7 @@ class Guards:
         def est_nonzero(args, kw):
             a = args[0] if args else kw.get("a")
             if type(a) is _ndarray:
-                charge(int(np.count_nonzero(a)) * max(a.ndim, 1) * 8, "the indices of nonzero elements")
+                charge(_nonzero_index_bytes(a), "the indices of nonzero elements")
 
         estimates = {
             "nonzero": est_nonzero, "argwhere": est_nonzero, "flatnonzero": est_nonzero,
@@ -1343,11 +1334,9 @@ class Guards:
                     charge(shape_elems(size) * 8, f"np.random.{name}")
                 else:  # the parameters' broadcast shape
                     shapes = [np.shape(a) for a in (*args[:size_pos], *kw.values())]
-                    try:
-                        n = _prod(np.broadcast_shapes(*shapes)) if shapes else 1
-                    except ValueError:
-                        return
-                    charge(n * 8, f"np.random.{name}")
+                    n = _broadcast_elems(*shapes)
+                    if n is not None:
+                        charge(n * 8, f"np.random.{name}")
             return self._np_guard(fn, f"random.{name}", est)
 
         def dims(name):

@@ -21,6 +21,7 @@ import inspect
 import logging
 import os
 import queue
+import re
 import signal
 import subprocess
 import sys
@@ -43,8 +44,26 @@ logger = logging.getLogger("torchrl_rlingua.sandbox")
 
 #: every layer is required unless the caller accepts its absence
 REQUIRED_LAYERS = frozenset(LAYERS)
-#: the worker's whole environment (no host variable; one BLAS/OpenMP thread so it can lock down)
+#: the worker's environment (one BLAS/OpenMP thread so it can lock down), plus :data:`KERNEL_ENV_KEYS`
 WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+#: the only host variables the worker gets: they choose numpy's and OpenBLAS's kernels, so that a
+#: controller computes bit for bit what it computes in the host (a host with ``OPENBLAS_CORETYPE=Haswell``
+#: on an AVX-512 CPU rounds a dot product differently from the auto-detected kernel)
+KERNEL_ENV_KEYS = ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")
+_KERNEL_ENV_VALUE = re.compile(r"[A-Za-z0-9_, -]{1,64}")
+
+
+def worker_env(host_env=None) -> dict:
+    """The worker's whole environment: :data:`WORKER_ENV` and the host's kernel choices, where well-formed."""
+    host_env = os.environ if host_env is None else host_env
+    env = dict(WORKER_ENV)
+    for key in KERNEL_ENV_KEYS:
+        value = host_env.get(key)
+        if value is not None and _KERNEL_ENV_VALUE.fullmatch(value):
+            env[key] = value
+    return env
+
+
 _BOOTSTRAP = Path(__file__).resolve().with_name("bootstrap.py")
 _PACKAGE_ROOT = str(Path(__file__).resolve().parents[3])
 _CLK_TCK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
@@ -156,7 +175,8 @@ def verify_layers(pid: int, reported: dict, *, uid: int, gid: int) -> dict:
     env = _read(f"/proc/{pid}/environ")
     if env is not None:
         keys = sorted({kv.split("=", 1)[0] for kv in env.split("\0") if kv})
-        checks["empty_env"] = (set(keys) <= set(WORKER_ENV), "environment keys: " + (", ".join(keys) or "none"))
+        checks["empty_env"] = (set(keys) <= {*WORKER_ENV, *KERNEL_ENV_KEYS},
+                               "environment keys: " + (", ".join(keys) or "none"))
     limits = _read(f"/proc/{pid}/limits")
     if limits:
         want = {"Max file size": "0", "Max open files": "0", "Max processes": "0", "Max core file size": "0"}
@@ -256,7 +276,7 @@ class WorkerController:
         cmd = list(self._options.get("subprocess_prefix", ())) + [sys.executable, "-I", str(_BOOTSTRAP),
                                                                  protocol.dumps(opts).decode()]
         return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                                env=dict(WORKER_ENV), cwd="/", close_fds=True, start_new_session=True, bufsize=0)
+                                env=worker_env(), cwd="/", close_fds=True, start_new_session=True, bufsize=0)
 
     def _start(self) -> None:
         if self._disabled:

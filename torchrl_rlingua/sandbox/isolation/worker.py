@@ -1,8 +1,9 @@
 """The worker process: imports what it needs, locks itself down, then compiles and runs one controller.
 
-Started by :mod:`bootstrap` (already in its own namespaces, as PID 1 of a new PID namespace). In
-order: forget the environment, import numpy, the sandbox and the allowed names (by dotted path),
-warm up (so nothing is imported lazily later), keep only the two pipe descriptors, apply every
+Started by :mod:`bootstrap` (already in its own namespaces, as PID 1 of a new PID namespace), with
+numpy and the sandbox imported with the package under the host's fixed environment
+(:func:`~.client.worker_env`). In order: forget the environment, import the allowed names (by dotted
+path), warm up (so nothing is imported lazily later), keep only the two pipe descriptors, apply every
 layer of :mod:`hardening`, send ``{"ready": ..., "layers": report}`` and serve requests:
 
 * ``{"op": "compile", "source", "entry", "inputs", "limits", "consts"}`` (once);
