@@ -18,6 +18,23 @@ def test_builtin_tasks_are_registered_once_with_their_families():
         get_task("Pusher")
 
 
+def test_a_misspelt_task_or_variant_names_the_close_one_and_nothing_far_is_suggested():
+    from torchrl_rlingua.controllers import UnknownVariantError, load_task_controller
+
+    with pytest.raises(UnknownTaskError, match=r"'push_buton' \(did you mean 'push_button'\?\); registered: "):
+        get_task("push_buton")
+    with pytest.raises(UnknownTaskError, match=r"'pandapickandplac' \(did you mean 'PandaPickAndPlace'\?\)"):
+        get_task("pandapickandplac")
+    with pytest.raises(UnknownTaskError) as err:
+        get_task("Humanoid")
+    assert "did you mean" not in str(err.value)
+    with pytest.raises(UnknownVariantError, match=r"'short-stand-off' \(did you mean 'short-standoff'\?\)"):
+        load_task_controller("PandaPush", variant="short-stand-off")
+    with pytest.raises(UnknownVariantError) as err:
+        load_task_controller("PandaPush", variant="sloppy")
+    assert "did you mean" not in str(err.value)
+
+
 def test_importing_the_registry_does_not_import_robosuite():
     import subprocess
 

@@ -1,6 +1,7 @@
 """Find a task's controller: a shipped one by variant name, or a ``.py`` file compiled in the sandbox."""
 from __future__ import annotations
 
+import difflib
 import importlib
 import re
 from pathlib import Path
@@ -102,5 +103,8 @@ def load_task_controller(task: str | TaskSpec, path: Optional[str] = None, *, va
         raise ValueError(f"task {spec.name!r} ships no controller: pass a controller file")
     name = variant or next(iter(spec.controllers))
     if name not in spec.controllers:
-        raise UnknownVariantError(f"task {spec.name!r} has no controller variant {name!r}; it has {list(spec.controllers)}")
+        close = difflib.get_close_matches(name, list(spec.controllers), n=1, cutoff=0.75)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise UnknownVariantError(f"task {spec.name!r} has no controller variant {name!r}{hint}; "
+                                  f"it has {list(spec.controllers)}")
     return resolve_ref(spec.controllers[name])

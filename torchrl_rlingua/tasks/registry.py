@@ -9,6 +9,7 @@ expected to register ``TaskName``).
 """
 from __future__ import annotations
 
+import difflib
 import importlib
 import re
 from importlib.metadata import entry_points
@@ -94,7 +95,9 @@ def get_task(name: str) -> TaskSpec:
     for candidate in (name, _VERSION_SUFFIX.sub("", name)):
         if _key(candidate) in index:
             return _TASKS[index[_key(candidate)]]
-    raise UnknownTaskError(f"unknown task {name!r}; registered: {', '.join(task_names())}")
+    close = difflib.get_close_matches(_key(name), list(index), n=1, cutoff=0.75)
+    hint = f" (did you mean {index[close[0]]!r}?)" if close else ""
+    raise UnknownTaskError(f"unknown task {name!r}{hint}; registered: {', '.join(task_names())}")
 
 
 def task_names(family: Optional[str] = None) -> list[str]:
