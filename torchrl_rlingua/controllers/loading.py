@@ -1,7 +1,6 @@
 """Find a task's controller: a shipped one by variant name, or a ``.py`` file compiled in the sandbox."""
 from __future__ import annotations
 
-import difflib
 import importlib
 import re
 from pathlib import Path
@@ -9,7 +8,7 @@ from typing import Callable, Optional, Sequence
 
 from ..sandbox import SandboxIsolationError, UnsafeCodeError, compile_controller
 from ..sandbox.errors import controller_error_summary
-from ..tasks import TaskSpec, get_task, resolve_ref
+from ..tasks import TaskSpec, did_you_mean, get_task, resolve_ref
 
 __all__ = ["UnknownVariantError", "ControllerFileError", "load_controller_file", "load_task_controller",
            "read_controller_header", "read_controller_source"]
@@ -103,8 +102,6 @@ def load_task_controller(task: str | TaskSpec, path: Optional[str] = None, *, va
         raise ValueError(f"task {spec.name!r} ships no controller: pass a controller file")
     name = variant or next(iter(spec.controllers))
     if name not in spec.controllers:
-        close = difflib.get_close_matches(name, list(spec.controllers), n=1, cutoff=0.75)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise UnknownVariantError(f"task {spec.name!r} has no controller variant {name!r}{hint}; "
-                                  f"it has {list(spec.controllers)}")
+        raise UnknownVariantError(f"task {spec.name!r} has no controller variant {name!r}"
+                                  f"{did_you_mean(name, spec.controllers)}; it has {list(spec.controllers)}")
     return resolve_ref(spec.controllers[name])

@@ -95,9 +95,15 @@ def get_task(name: str) -> TaskSpec:
     for candidate in (name, _VERSION_SUFFIX.sub("", name)):
         if _key(candidate) in index:
             return _TASKS[index[_key(candidate)]]
-    close = difflib.get_close_matches(_key(name), list(index), n=1, cutoff=0.75)
-    hint = f" (did you mean {index[close[0]]!r}?)" if close else ""
-    raise UnknownTaskError(f"unknown task {name!r}{hint}; registered: {', '.join(task_names())}")
+    names = task_names()
+    raise UnknownTaskError(f"unknown task {name!r}{did_you_mean(name, names)}; registered: {', '.join(names)}")
+
+
+def did_you_mean(name: str, names) -> str:
+    """``" (did you mean 'X'?)"`` for the one of ``names`` closest to ``name`` (case aside), else ``""``."""
+    by_key = {_key(n): n for n in names}
+    close = difflib.get_close_matches(_key(name), list(by_key), n=1, cutoff=0.75)
+    return f" (did you mean {by_key[close[0]]!r}?)" if close else ""
 
 
 def task_names(family: Optional[str] = None) -> list[str]:

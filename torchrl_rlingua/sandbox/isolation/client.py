@@ -64,6 +64,18 @@ def worker_env(host_env=None) -> dict:
     return env
 
 
+_NOT_PLAIN = object()
+
+
+def _plain_global(v):
+    """A global as the host keeps it: None, a bool or number, or a short string escaped; else ``_NOT_PLAIN``."""
+    if v is None or isinstance(v, (bool, int, float)):
+        return v
+    if isinstance(v, str) and len(v) <= 64:
+        return bounded_text(v, 64)
+    return _NOT_PLAIN
+
+
 _BOOTSTRAP = Path(__file__).resolve().with_name("bootstrap.py")
 _PACKAGE_ROOT = str(Path(__file__).resolve().parents[3])
 _CLK_TCK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
@@ -485,10 +497,9 @@ class WorkerController:
         g = reply.get("g")
         if isinstance(g, dict):
             for k, v in list(g.items())[:8]:
-                if v is None or isinstance(v, (bool, int, float)):
+                v = _plain_global(v)
+                if v is not _NOT_PLAIN:
                     self._globals[k] = v
-                elif isinstance(v, str) and len(v) <= 64:
-                    self._globals[k] = bounded_text(v, 64)
         p = reply.get("p")
         if isinstance(p, list):
             for line in p[:5]:
@@ -552,11 +563,8 @@ class WorkerController:
                 return default
             reply = self._exchange({"op": "global", "name": str(name)[:80]}, cpu_budget=GRACE_CPU_S, during="reading a global")
             v = reply.get("r")
-        if v is None or isinstance(v, (bool, int, float)):
-            return default if v is None else v
-        if isinstance(v, str) and len(v) <= 64:
-            return bounded_text(v, 64)
-        return default
+        v = _plain_global(v)
+        return default if v is None or v is _NOT_PLAIN else v
 
     def _raw_exec(self, code: str, cpu_budget: float = 10.0):
         """TEST HOOK (needs the ``_test_raw_exec`` option): run Python in the locked-down worker and
