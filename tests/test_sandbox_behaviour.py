@@ -294,3 +294,68 @@ def test_strings_the_code_hands_back_cannot_drive_the_terminal(mode):
     assert phase == "\\x1b[2J\\x1b]0;owned\\x07 \\ud800" and phase.isprintable()
     assert printed.isprintable() and "\x1b" not in printed and "\\udcff" in printed
     phase.encode("utf-8")  # printable and encodable: the report can be written
+
+
+NESTED = '''
+def nest(leaf, levels=6, width=24):
+    n = [leaf]
+    for _ in range(levels):
+        n = [n] * width  # width references to one inner list per level: width**levels leaves
+    return n
+'''
+
+#: C-level work that one guarded operation would do, hidden behind shared references or one big int
+#: (each would hold the host for seconds unguarded; the worker stops them only at its ~1 s CPU cap)
+HIDDEN_WORK = {
+    "comparing aliased nestings": "a, b = nest(0.5), nest(0.5)\n    y = a == b",
+    "hashing aliased tuples": "k = (1.0,)\n    for _ in range(6):\n        k = (k,) * 24\n    y = {k: 1}",
+    "sorted by aliased keys": "a, b = nest(0.5), nest(0.5)\n    y = sorted(range(8), key=lambda i: a if i % 2 else b)",
+    "max by aliased keys": "a, b = nest(0.5), nest(0.5)\n    y = max(range(8), key=lambda i: a if i % 2 else b)",
+    "list.sort by aliased keys": "a, b = nest(0.5), nest(0.5)\n    y = list(range(8))\n    y.sort(key=lambda i: [a, b][i % 2])",
+    "membership of a long string": "y = ('x' * 1_000_000) in ['x' * 999_999 + 'y'] * 50_000",
+    "list.count of a long string": "y = (['x' * 999_999 + 'y'] * 50_000).count('x' * 1_000_000)",
+    "dividing an int parsed from hex": "y = int('f' * 500_000, 16) // (int('f' * 250_000, 16) + 1)",
+    "divmod of an int parsed from hex": "y = divmod(int('f' * 500_000, 16), int('f' * 250_000, 16) + 1)",
+}
+
+
+@pytest.mark.parametrize("what", sorted(HIDDEN_WORK))
+def test_work_hidden_behind_references_or_big_ints_is_refused_before_it_runs(what):
+    src = NESTED + f"\ndef controller(x):\n    {HIDDEN_WORK[what]}\n    return x\n"
+    fn = compile_controller(src, isolation="inprocess", time_limit=60.0)  # only the guard may stop it
+    start = time.process_time()
+    with pytest.raises(SandboxResourceError, match="too expensive|repeated references|integer division"):
+        fn(np.zeros(3))
+    assert time.process_time() - start < 5.0
+
+
+def test_printing_an_aliased_nesting_is_bounded():
+    src = NESTED + "\ndef controller(x):\n    global phase\n    phase = len(f'{nest(1.0)}')\n    return x\n"
+    fn = compile_controller(src, isolation="inprocess", time_limit=60.0)
+    start = time.process_time()
+    fn(np.zeros(3))
+    assert fn.get_global("phase") <= 2100 and time.process_time() - start < 5.0
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_small_shared_references_keys_and_int_division_still_work(mode):
+    src = ('''
+def controller(x):
+    global phase
+    grid = [[0.0] * 3] * 3
+    pairs = ((1, 2),) * 3
+    seen = {pairs: 1, (pairs, pairs): 2}
+    order = sorted([(2, "b"), (1, "a")], key=lambda p: (p[0], p[1]))
+    best = max(range(5), key=lambda i: [i % 3, -i])
+    keep = [3, 1, 2]
+    keep.sort(key=lambda v: -v)
+    q, r = divmod(17, 5)
+    phase = "grasp" if "grasp" in ["approach", "grasp"] and ["a", "b"].count("a") == 1 else "none"
+    return x + len(f"{grid}") * 0 + seen[(pairs, pairs)] + order[0][0] + best + keep[0] + 17 // 5 + q + r + (2 ** 70) % 7
+''')
+    fn = compile_controller(src, isolation=mode)
+    try:
+        np.testing.assert_allclose(fn(np.zeros(2)), np.full(2, 2 + 1 + 2 + 3 + 3 + 3 + 2 + (2 ** 70) % 7))
+        assert fn.get_global("phase") == "grasp"
+    finally:
+        fn.close()

@@ -20,10 +20,12 @@ namespace: restricted builtins, proxies for ``np``/``math``, and the ``__rl_*__`
 * **C recursion**: tuples may nest at most ``max_nesting`` deep (hashing a tuple recurses in C),
   ``map``/``filter``/``zip``/``enumerate``/``reversed`` are Python-level iterators that tick per
   element and may wrap each other at most ``max_iter_chain`` deep.
-* **Unticked C loops**: three-argument ``pow`` and big ints are capped in bits, bulk hash-table
+* **Unticked C loops**: three-argument ``pow`` and big ints are capped in bits (products, powers,
+  shifts, and divisions of an int built another way, e.g. ``int(s, 16)``), bulk hash-table
   operations (``set(...)``, ``dict(...)``, set algebra) and sorts are capped in size or done with
-  ticks, comparisons of nested containers and ``str()``/formatting of large containers are
-  estimated first, big linear-algebra calls are refused.
+  ticks, comparisons of nested containers, ``key=`` results, membership scans and
+  ``str()``/formatting of large containers are estimated first (a container reached through k
+  references counts k times, as C walks it), big linear-algebra calls are refused.
 """
 from __future__ import annotations
 
@@ -62,6 +64,11 @@ _INT_TYPES = (int, np.integer)
 _LINALG_FLOPS = 5e7               # largest n^3-style linear algebra call
 _MATMUL_FLOPS = 2e8
 _CMP_WORK = 2e7                   # element comparisons one comparison of containers may cost
+_WALKED = frozenset({list, tuple, dict, set, frozenset, np.ndarray, str})
+_CONT = (list, tuple, dict, set, frozenset)
+_DIVISIONS = frozenset({operator.floordiv, operator.truediv, operator.mod,
+                        operator.ifloordiv, operator.itruediv, operator.imod})
+_HASH_WORK = 1e6                  # elements hashing one (nested) tuple may visit
 _BULK_HASH = 2048                 # elements of a bulk C hash-table operation (collisions make it quadratic)
 
 
@@ -360,23 +367,32 @@ class Guards:
         self.check_args = check_args
 
         # -- tuple nesting -----------------------------------------------------------------------
-        def tdepth(x, level=1):
+        def tshape(x, level=1):
+            """(depth, elements hashing ``x`` visits): a tuple reached through k references is hashed k times."""
             c = st.tdepth.get(id(x))
             if c is not None and c[0] is x:
-                return c[1]
+                return c[1], c[2]
             if level > max_nest:
                 fail(SandboxResourceError, f"tuples nested more than {max_nest} deep")
-            d = 1
+            d, size = 1, len(x)
             for e in x:
                 if type(e) is tuple:
-                    de = tdepth(e, level + 1) + 1
-                    if de > d:
-                        d = de
+                    de, se = tshape(e, level + 1)
+                    size += se
+                    if de + 1 > d:
+                        d = de + 1
             if d > 1:
                 if len(st.tdepth) > 4096:
                     st.tdepth.clear()
-                st.tdepth[id(x)] = (x, d)
-            return d
+                st.tdepth[id(x)] = (x, d, size)
+            return d, size
+
+        def check_tshape(d, size):
+            if d > max_nest:
+                fail(SandboxResourceError, f"tuples nested more than {max_nest} deep")
+            if size > _HASH_WORK:
+                fail(SandboxResourceError, f"tuples nested through repeated references hold {size:.0f} elements "
+                                           f"(limit {_HASH_WORK:.0f}; hashing or comparing them walks every one)")
 
         def tup(t):
             for e in t:
@@ -384,8 +400,7 @@ class Guards:
                     break
             else:
                 return t
-            if tdepth(t) > max_nest:
-                fail(SandboxResourceError, f"tuples nested more than {max_nest} deep")
+            check_tshape(*tshape(t))
             return t
 
         def va(a):
@@ -400,45 +415,57 @@ class Guards:
 
         # -- container work estimates (comparisons, str) ----------------------------------------
         def work(x, budget=20000):
-            """Rough number of elements an operation walking ``x`` deeply touches."""
-            seen = {}
-            stack = [x]
-            total = 0
+            """Rough number of elements an operation walking ``x`` deeply touches.
+
+            ``str()``, hashing and comparisons walk a container as a tree: an inner container reached
+            through k references is walked k times (``a = [a] * 64`` four times is 64**4 elements),
+            so each distinct container's cost is computed once and added once per reference. A
+            reference back to a container being walked (a cycle) counts 1, as ``repr`` prints
+            ``[...]`` there. More than ``budget`` distinct containers: ``inf``.
+            """
+            cost = {}
+            open_ = set()
+            stack = [(x, False)]
             visited = 0
             while stack:
-                o = stack.pop()
+                o, done = stack.pop()
                 t = type(o)
-                if t is list or t is tuple or t is dict or t is set or t is frozenset:
-                    n = len(o)
-                    total += n
-                    visited += 1
-                    if visited > budget:
-                        return float("inf")
-                    key = id(o)
-                    if key in seen:
-                        total += seen[key]
-                        continue
-                    items = o.values() if t is dict else o
-                    if n > 2000:  # sample large containers
-                        sample = list(o)[:500] if t is not list and t is not tuple else o[:500]
-                        inner = [e for e in sample if type(e) in (list, tuple, dict, set, frozenset, _ndarray)]
-                        if inner:
-                            est = sum(len(e) if type(e) is not _ndarray else e.size for e in inner) / len(sample)
-                            total += est * n
-                        seen[key] = 0
-                        continue
-                    seen[key] = 0
-                    for e in items:
-                        te = type(e)
-                        if te is list or te is tuple or te is dict or te is set or te is frozenset:
-                            stack.append(e)
-                        elif te is _ndarray:
-                            total += e.size
-                elif t is _ndarray:
-                    total += o.size
-                elif t is str:
-                    total += len(o) // 16
-            return total
+                if t is _ndarray:
+                    cost[id(o)] = o.size
+                    continue
+                if t is str:
+                    cost[id(o)] = len(o) // 16
+                    continue
+                if not (t is list or t is tuple or t is dict or t is set or t is frozenset):
+                    continue
+                key = id(o)
+                n = len(o)
+                items = o.values() if t is dict else o
+                if done:
+                    open_.discard(key)
+                    if n > 2000:  # large containers: their first 500 items stand for the rest
+                        sample = list(items)[:500]
+                        cost[key] = n + sum(cost.get(id(e), 0) for e in sample if type(e) in _WALKED) * n / len(sample)
+                    else:
+                        c = n
+                        for e in items:
+                            if type(e) in _WALKED:
+                                c += cost.get(id(e), 1)
+                        cost[key] = c
+                    continue
+                if key in cost or key in open_:
+                    continue
+                visited += 1
+                if visited > budget:
+                    return float("inf")
+                if visited & 255 == 0:
+                    check_time()
+                open_.add(key)
+                stack.append((o, True))
+                for e in (list(items)[:500] if n > 2000 else items):
+                    if type(e) in _WALKED and id(e) not in cost:
+                        stack.append((e, False))
+            return cost.get(id(x), 0)
 
         def str_cost(x) -> float:
             t = type(x)
@@ -450,7 +477,28 @@ class Guards:
                 return min(x.size, 1000) * 32
             return work(x) * 32
 
-        self.work, self.str_cost = work, str_cost
+        def order_key(key):
+            """``key`` for max/min/sorted/list.sort, refusing results whose comparisons (in C) cost too much."""
+            if key is None:
+                return None
+            spent = [0.0]
+
+            def checked_key(item):
+                r = key(item)
+                t = type(r)
+                if t in _CONT:
+                    spent[0] += work(r)
+                    if spent[0] * 20 > _CMP_WORK:
+                        fail(SandboxResourceError, "ordering by these nested containers is too expensive")
+                elif t is str and len(r) > 4096:
+                    spent[0] += len(r) // 16
+                    if spent[0] * 20 > _CMP_WORK:
+                        fail(SandboxResourceError, "ordering by these strings is too expensive")
+                return r
+
+            return checked_key
+
+        self.work, self.str_cost, self.order_key = work, str_cost, order_key
 
         # -- binary operators ----------------------------------------------------------------------
         def array_operand(o):
@@ -494,6 +542,18 @@ class Guards:
                 return len(s) * max(len(s[0]) if type(s[0]) is not _ndarray else s[0].size, 1)
             return len(s)
 
+        def check_division(a, b):
+            # int(s, 16) builds an int of any size in linear time; dividing it is quadratic
+            if a.bit_length() > max_bits or b.bit_length() > max_bits:
+                fail(SandboxResourceError, f"integer division of more than {max_bits} bits")
+
+        self.check_division = check_division
+
+        def repeated_tuple(t, times):
+            depth, size = tshape(t)
+            check_tshape(depth, size * times)
+            charge(len(t) * times * 8, f"a tuple repeated {times} times")
+
         def check_bin(op, a, b):
             ta, tb = type(a), type(b)
             if ta is _ndarray or tb is _ndarray:
@@ -508,6 +568,10 @@ class Guards:
                 if ta is int and tb is int:
                     if a.bit_length() + b.bit_length() > max_bits:
                         fail(SandboxResourceError, f"integer product would exceed {max_bits} bits")
+                elif ta is tuple and isinstance(b, _INT_TYPES) and b > 1 and a and tshape(a)[0] > 1:
+                    repeated_tuple(a, int(b))
+                elif tb is tuple and isinstance(a, _INT_TYPES) and a > 1 and b and tshape(b)[0] > 1:
+                    repeated_tuple(b, int(a))
                 elif ta in _SEQ_TYPES and isinstance(b, _INT_TYPES):
                     charge(logical_len(a) * max(int(b), 0) * seq_item_bytes(a), f"a {ta.__name__} repeated {int(b)} times")
                 elif tb in _SEQ_TYPES and isinstance(a, _INT_TYPES):
@@ -546,8 +610,8 @@ class Guards:
                 if ta in _HASHED and tb in _HASHED and len(a) + len(b) > _BULK_HASH:
                     fail(SandboxResourceError, f"set/dict operation on {len(a) + len(b)} elements "
                                                f"(limit {_BULK_HASH}; use a loop)")
-            elif op is operator.floordiv or op is operator.truediv or op is operator.ifloordiv:
-                pass
+            if op in _DIVISIONS and ta is int and tb is int:
+                check_division(a, b)
 
         def matmul_check(a, b):
             if type(a) is _ndarray and type(b) is _ndarray and a.size <= 512 and b.size <= 512:
@@ -576,7 +640,7 @@ class Guards:
                     return op(a, b)
                 return g
             fast = _FAST if op in (operator.mul, operator.imul, operator.pow, operator.ipow, operator.lshift,
-                                   operator.ilshift, operator.mod, operator.imod) else _FAST | _INTS
+                                   operator.ilshift) or op in _DIVISIONS else _FAST | _INTS
 
             def g(a, b):
                 ta, tb = type(a), type(b)
@@ -598,8 +662,6 @@ class Guards:
             self.binops[name] = make_bin(getattr(operator, name))
             iname = "i" + name.rstrip("_")
             self.binops[iname] = make_bin(getattr(operator, iname))
-
-        _CONT = (list, tuple, dict, set, frozenset)
 
         def cmp_check(a, b):
             ta, tb = type(a), type(b)
@@ -624,10 +686,21 @@ class Guards:
 
         self.cmps = {n: make_cmp(getattr(operator, n)) for n in ("lt", "le", "gt", "ge", "eq", "ne")}
 
+        def scan_cost(x, n):
+            """Element comparisons of scanning ``n`` items for ``x`` (a long string compares in chunks)."""
+            t = type(x)
+            if t in _CONT:
+                return n * max(work(x), 1)
+            if t is str or t is bytes:
+                return n * (len(x) >> 5)
+            return 0
+
+        self.scan_cost = scan_cost
+
         def g_in(a, b):
             tb = type(b)
             if tb is list or tb is tuple:
-                if type(a) in _CONT and len(b) * max(work(a), 1) > _CMP_WORK:
+                if scan_cost(a, len(b)) > _CMP_WORK:
                     fail(SandboxResourceError, "this membership test is too expensive for a controller")
                 if len(b) > 4096 and b and type(b[0]) in _CONT and work(b) > _CMP_WORK:
                     fail(SandboxResourceError, "this membership test is too expensive for a controller")
@@ -815,24 +888,26 @@ class Guards:
                         fail(SandboxResourceError, f"sorting {len(o)} items (limit {max_sort})")
                     if o and type(o[0]) in _CONT and work(o) * 20 > _CMP_WORK:
                         fail(SandboxResourceError, "sorting these nested containers is too expensive")
+                    if "key" in kw:
+                        kw = {**kw, "key": order_key(kw["key"])}
                     return o.sort(*args, **kw)
                 if name in ("count", "index", "remove"):
                     x = args[0] if args else None
-                    if type(x) in _CONT and len(o) * max(work(x), 1) > _CMP_WORK:
-                        fail(SandboxResourceError, f"list.{name} of a nested container is too expensive")
+                    if scan_cost(x, len(o)) > _CMP_WORK:
+                        fail(SandboxResourceError, f"list.{name} of this value is too expensive")
                 return getattr(o, name)(*args, **kw)
             if t is tuple:
                 if name in ("count", "index"):
                     x = args[0] if args else None
-                    if type(x) in _CONT and len(o) * max(work(x), 1) > _CMP_WORK:
-                        fail(SandboxResourceError, f"tuple.{name} of a nested container is too expensive")
+                    if scan_cost(x, len(o)) > _CMP_WORK:
+                        fail(SandboxResourceError, f"tuple.{name} of this value is too expensive")
                 return getattr(o, name)(*args, **kw)
             if t is dict:
                 if name == "items":
                     for k, v in o.items():
                         if type(v) is tuple:
-                            if tdepth(v) >= max_nest:
-                                fail(SandboxResourceError, f"tuples nested more than {max_nest} deep")
+                            d, size = tshape(v)
+                            check_tshape(d + 1, size)
                     return o.items()
                 if name == "update":
                     other = args[0] if args else {}
@@ -1007,11 +1082,10 @@ class Guards:
     # builtins
     # ----------------------------------------------------------------------------------------------
     def builtins(self) -> dict:
-        charge, fail, max_bits, work = self.charge, self.fail, self.max_bits, self.work
+        charge, fail, max_bits, work, order_key = self.charge, self.fail, self.max_bits, self.work, self.order_key
         st, max_sort, max_ticks = self.st, self.max_sort, int(self.lim["max_ticks"])
         ipow = self.binops["pow"]
         real_range, real_sum, real_pow, real_round = range, sum, pow, round
-        _CONT = (list, tuple, dict, set, frozenset)
 
         def g_range(*args):
             r = real_range(*args)
@@ -1045,6 +1119,11 @@ class Guards:
                     raise TypeError("three-argument pow() of arrays is not allowed")
                 return real_pow(base, exp, mod)
             return ipow(base, exp)
+
+        def g_divmod(a, b):
+            if type(a) is int and type(b) is int:
+                self.check_division(a, b)
+            return divmod(a, b)
 
         def g_round(number, ndigits=None):
             if ndigits is None:
@@ -1082,11 +1161,11 @@ class Guards:
 
         def g_max(*args, key=None, **kw):
             check_order_args(args, key)
-            return max(*args, key=key, **kw) if key is not None else max(*args, **kw)
+            return max(*args, key=order_key(key), **kw) if key is not None else max(*args, **kw)
 
         def g_min(*args, key=None, **kw):
             check_order_args(args, key)
-            return min(*args, key=key, **kw) if key is not None else min(*args, **kw)
+            return min(*args, key=order_key(key), **kw) if key is not None else min(*args, **kw)
 
         def g_sorted(iterable, /, *, key=None, reverse=False):
             if type(iterable) is _GIter:
@@ -1095,10 +1174,10 @@ class Guards:
             n = len(iterable) if hasattr(iterable, "__len__") else 0
             if n > 256:
                 charge(n * 8, "a sorted list")
-            return sorted(iterable, key=key, reverse=reverse)
+            return sorted(iterable, key=order_key(key), reverse=reverse)
 
         b = {n: getattr(builtins, n) for n in _PLAIN_BUILTINS + _EXCEPTIONS}
-        b.update(range=g_range, sum=g_sum, pow=g_pow, round=g_round, print=g_print, max=g_max, min=g_min,
+        b.update(range=g_range, sum=g_sum, pow=g_pow, divmod=g_divmod, round=g_round, print=g_print, max=g_max, min=g_min,
                  sorted=g_sorted, **self.iters, **self.types)
         b["__import__"] = self._import
         return b
