@@ -304,6 +304,10 @@ def nest(leaf, levels=6, width=24):
     return n
 '''
 
+#: 200 dict keys, each reaching 24**4 floats through one shared tuple: printing them, or hashing them
+#: again outside the dict (which keeps their hashes), walks 6.6e7 floats in one C call
+ALIASED_KEYS = "k = (1.0,)\n    for _ in range(4):\n        k = (k,) * 24\n    d = {}\n    for i in range(200):\n        d[(i, k)] = i"
+
 #: C-level work that one guarded operation would do, hidden behind shared references or one big int
 #: (each would hold the host for seconds unguarded; the worker stops them only at its ~1 s CPU cap)
 HIDDEN_WORK = {
@@ -316,6 +320,12 @@ HIDDEN_WORK = {
     "list.count of a long string": "y = (['x' * 999_999 + 'y'] * 50_000).count('x' * 1_000_000)",
     "dividing an int parsed from hex": "y = int('f' * 500_000, 16) // (int('f' * 250_000, 16) + 1)",
     "divmod of an int parsed from hex": "y = divmod(int('f' * 500_000, 16), int('f' * 250_000, 16) + 1)",
+    "str of a dict with aliased keys": ALIASED_KEYS + "\n    y = str(d)",
+    "str of a dict's items view": ALIASED_KEYS + "\n    y = str(d.items())",
+    "a set operation on key views": ALIASED_KEYS + "\n    y = d.keys() & d.keys()",
+    "dict.update from an items view": ALIASED_KEYS + "\n    y = {}.update(d.items())",
+    "set.union of a key view": ALIASED_KEYS + "\n    y = set().union(d.keys())",
+    "set() of a list of aliased keys": ALIASED_KEYS + "\n    y = set(list(d))",
 }
 
 
@@ -324,13 +334,16 @@ def test_work_hidden_behind_references_or_big_ints_is_refused_before_it_runs(wha
     src = NESTED + f"\ndef controller(x):\n    {HIDDEN_WORK[what]}\n    return x\n"
     fn = compile_controller(src, isolation="inprocess", time_limit=60.0)  # only the guard may stop it
     start = time.process_time()
-    with pytest.raises(SandboxResourceError, match="too expensive|repeated references|integer division"):
+    with pytest.raises(SandboxResourceError, match="too expensive|repeated references|integer division|"
+                                                   "very large container|hashes too many"):
         fn(np.zeros(3))
     assert time.process_time() - start < 5.0
 
 
-def test_printing_an_aliased_nesting_is_bounded():
-    src = NESTED + "\ndef controller(x):\n    global phase\n    phase = len(f'{nest(1.0)}')\n    return x\n"
+@pytest.mark.parametrize("shown", ["nest(1.0)", "d.keys()"])
+def test_printing_an_aliased_nesting_is_bounded(shown):
+    src = (NESTED + f"\ndef controller(x):\n    global phase\n    {ALIASED_KEYS}\n    phase = len(f'{{{shown}}}')\n"
+           "    return x\n")
     fn = compile_controller(src, isolation="inprocess", time_limit=60.0)
     start = time.process_time()
     fn(np.zeros(3))
@@ -351,6 +364,12 @@ def controller(x):
     keep.sort(key=lambda v: -v)
     q, r = divmod(17, 5)
     phase = "grasp" if "grasp" in ["approach", "grasp"] and ["a", "b"].count("a") == 1 else "none"
+    done = {"reach": 1, ("lift", 2): 0}
+    done.update({"grasp": 1}.items())
+    common = done.keys() & {"reach", "grasp", "place"}
+    both = set(done) | set().union({"a": 1}.keys())
+    text = str(done.items()) + f"{done.keys()}"
+    assert common == {"reach", "grasp"} and ("lift", 2) in both and "('lift', 2)" in text
     return x + len(f"{grid}") * 0 + seen[(pairs, pairs)] + order[0][0] + best + keep[0] + 17 // 5 + q + r + (2 ** 70) % 7
 ''')
     fn = compile_controller(src, isolation=mode)

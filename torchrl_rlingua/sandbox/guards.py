@@ -37,6 +37,7 @@ import operator
 import sys
 import time
 from collections import deque
+from itertools import chain as _chain, islice as _islice
 from typing import Any, Mapping
 
 import numpy as np
@@ -64,7 +65,9 @@ _INT_TYPES = (int, np.integer)
 _LINALG_FLOPS = 5e7               # largest n^3-style linear algebra call
 _MATMUL_FLOPS = 2e8
 _CMP_WORK = 2e7                   # element comparisons one comparison of containers may cost
-_WALKED = frozenset({list, tuple, dict, set, frozenset, np.ndarray, str})
+_KEYS_VIEW, _VALUES_VIEW, _ITEMS_VIEW = type({}.keys()), type({}.values()), type({}.items())
+_DICT_VIEWS = (_KEYS_VIEW, _VALUES_VIEW, _ITEMS_VIEW)
+_WALKED = frozenset({list, tuple, dict, set, frozenset, np.ndarray, str, *_DICT_VIEWS})
 _CONT = (list, tuple, dict, set, frozenset)
 _DIVISIONS = frozenset({operator.floordiv, operator.truediv, operator.mod,
                         operator.ifloordiv, operator.itruediv, operator.imod})
@@ -414,6 +417,16 @@ class Guards:
         self.tup, self.va = tup, va
 
         # -- container work estimates (comparisons, str) ----------------------------------------
+        def walked(o, t, n):
+            """``(items, count)``: what a deep walk of ``o`` visits (a dict's keys *and* values, as
+            ``str()`` prints both) and how many there are; above 2000 a sample of 500 stands for them."""
+            if t is dict or t is _ITEMS_VIEW:
+                m = o if t is dict else o.mapping  # an items view's own tuples are new objects on each pass
+                if n > 1000:
+                    return [*_islice(m, 250), *_islice(m.values(), 250)], 2 * n
+                return _chain(m, m.values()), 2 * n
+            return (list(_islice(o, 500)) if n > 2000 else o), n
+
         def work(x, budget=20000):
             """Rough number of elements an operation walking ``x`` deeply touches.
 
@@ -421,7 +434,8 @@ class Guards:
             through k references is walked k times (``a = [a] * 64`` four times is 64**4 elements),
             so each distinct container's cost is computed once and added once per reference. A
             reference back to a container being walked (a cycle) counts 1, as ``repr`` prints
-            ``[...]`` there. More than ``budget`` distinct containers: ``inf``.
+            ``[...]`` there. Dicts are walked through their keys and values, and so are their
+            ``keys()``/``values()``/``items()`` views. More than ``budget`` distinct containers: ``inf``.
             """
             cost = {}
             open_ = set()
@@ -436,16 +450,15 @@ class Guards:
                 if t is str:
                     cost[id(o)] = len(o) // 16
                     continue
-                if not (t is list or t is tuple or t is dict or t is set or t is frozenset):
+                if not (t is list or t is tuple or t is dict or t is set or t is frozenset or t in _DICT_VIEWS):
                     continue
                 key = id(o)
                 n = len(o)
-                items = o.values() if t is dict else o
                 if done:
                     open_.discard(key)
-                    if n > 2000:  # large containers: their first 500 items stand for the rest
-                        sample = list(items)[:500]
-                        cost[key] = n + sum(cost.get(id(e), 0) for e in sample if type(e) in _WALKED) * n / len(sample)
+                    items, count = walked(o, t, n)
+                    if count > 2000:
+                        cost[key] = n + sum(cost.get(id(e), 0) for e in items if type(e) in _WALKED) * count / len(items)
                     else:
                         c = n
                         for e in items:
@@ -462,10 +475,23 @@ class Guards:
                     check_time()
                 open_.add(key)
                 stack.append((o, True))
-                for e in (list(items)[:500] if n > 2000 else items):
+                for e in walked(o, t, n)[0]:
                     if type(e) in _WALKED and id(e) not in cost:
                         stack.append((e, False))
             return cost.get(id(x), 0)
+
+        def check_rehash(what, *operands):
+            """Refuse a bulk C operation that hashes the items of ``operands`` again (a tuple's hash is not
+            cached, and one tuple may reach 10**6 elements through shared references): sets and dicts
+            keep their items' hashes, anything else iterated into a hash table is hashed item by item."""
+            total = 0
+            for a in operands:
+                t = type(a)
+                if t in _CONT and t is not set and t is not frozenset and t is not dict or t in _DICT_VIEWS:
+                    total += work(a)
+            if total > _CMP_WORK:
+                fail(SandboxResourceError, f"{what} hashes too many elements for a controller "
+                                           "(its items are large tuples)")
 
         def str_cost(x) -> float:
             t = type(x)
@@ -610,6 +636,8 @@ class Guards:
                 if ta in _HASHED and tb in _HASHED and len(a) + len(b) > _BULK_HASH:
                     fail(SandboxResourceError, f"set/dict operation on {len(a) + len(b)} elements "
                                                f"(limit {_BULK_HASH}; use a loop)")
+                if ta in _DICT_VIEWS or tb in _DICT_VIEWS:
+                    check_rehash("a set operation on a dict view", a, b)
             if op in _DIVISIONS and ta is int and tb is int:
                 check_division(a, b)
 
@@ -792,7 +820,7 @@ class Guards:
                 return x
             if t is _ndarray:
                 return x
-            if t in _CONT:
+            if t in _CONT or t in _DICT_VIEWS:
                 w = work(x)
                 if w > 10000:
                     return bounded_repr(x, 2000)
@@ -914,6 +942,7 @@ class Guards:
                     n = len(other) if hasattr(other, "__len__") else 0
                     if n + len(kw) > _BULK_HASH:
                         fail(SandboxResourceError, f"dict.update with {n} items (limit {_BULK_HASH}; use a loop)")
+                    check_rehash("dict.update", other)
                     return o.update(*args, **kw)
                 if name == "copy":
                     if len(o) > _BULK_HASH:
@@ -927,6 +956,7 @@ class Guards:
                     n = len(o) + sum(len(a) if hasattr(a, "__len__") else _BULK_HASH for a in args)
                     if n > _BULK_HASH:
                         fail(SandboxResourceError, f"set operation on {n} elements (limit {_BULK_HASH}; use a loop)")
+                    check_rehash(f"{t.__name__}.{name}", *args)
                 return getattr(o, name)(*args, **kw)
             return getattr(o, name)(*args, **kw)
 
@@ -1032,6 +1062,7 @@ class Guards:
             n, per = sized_len(it)
             if n > 256:
                 charge(n * 16, "a set")
+            check_rehash("frozenset()" if frozen else "set()", it)
             if type(it) is _GIter or n > 256:
                 s = set()
                 ticked_fill(s.add, it)
@@ -1047,6 +1078,7 @@ class Guards:
                 return dict(**kw)
             src = args[0]
             n, _ = sized_len(src)
+            check_rehash("dict()", src)
             if n > 256 or type(src) is _GIter:
                 charge(n * 32, "a dict")
                 d = {}
