@@ -487,7 +487,7 @@ class Guards:
             total = 0
             for a in operands:
                 t = type(a)
-                if t in _CONT and t is not set and t is not frozenset and t is not dict or t in _DICT_VIEWS:
+                if t is list or t is tuple or t in _DICT_VIEWS:
                     total += work(a)
             if total > _CMP_WORK:
                 fail(SandboxResourceError, f"{what} hashes too many elements for a controller "
