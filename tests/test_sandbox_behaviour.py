@@ -378,3 +378,95 @@ def controller(x):
         assert fn.get_global("phase") == "grasp"
     finally:
         fn.close()
+
+
+# the third red-team round of 2026-12-25 (``r36``-``r50`` in the corpus): each of these held or read the
+# host in-process before; the guards now refuse them before the C-level work or allocation happens
+REFUSED_BEFORE_THE_WORK = {
+    "sorting long equal strings": "items = ['x' * 4_000_000, 'x' * 3_999_999 + 'x'] * 2_000\n    items.sort()",
+    "sorted() of long equal strings": "y = sorted(['x' * 4_000_000, 'x' * 3_999_999 + 'x'] * 2_000)",
+    "max of long equal strings": "y = max(['x' * 4_000_000, 'x' * 3_999_999 + 'x'] * 20_000)",
+    "strip with a huge set of characters": "y = ('a' * 2_000).strip('b' * 16_000_000 + 'a')",
+    "unpacking a list many times": "row = [0.0] * 1_000_000\n    y = [" + ", ".join(["*row"] * 20) + "]",
+    "a numpy scalar type called on an array": "y = np.complex128(np.zeros(16_000_000, dtype=np.int8))",
+    "the scalar type of a dtype called on an array": "y = np.zeros(1).dtype.type(np.zeros(16_000_000, dtype=np.int8))",
+    "np.gradient of many axes": "y = np.gradient(np.ones(2 ** 21, dtype=np.int8).reshape((2,) * 21))",
+    "ones_like with a positional shape": "y = np.ones_like(x, 'f8', 'K', 1, (100_000_000,))",
+    "full_like with a positional shape": "y = np.full_like(x, 1.0, 'f8', 'K', 1, (100_000_000,))",
+    "arange with step= as a keyword": "y = np.arange(1000, step=0.00001)",
+}
+
+
+@pytest.mark.parametrize("what", sorted(REFUSED_BEFORE_THE_WORK))
+def test_third_round_work_and_allocations_are_refused_before_they_happen(what):
+    src = f"import numpy as np\n\ndef controller(x):\n    {REFUSED_BEFORE_THE_WORK[what]}\n    return x\n"
+    fn = compile_controller(src, isolation="inprocess", time_limit=60.0)  # only the guard may stop it
+    start = time.process_time()
+    with pytest.raises(SandboxResourceError, match="too expensive|would take|memory budget"):
+        fn(np.zeros(3))
+    assert time.process_time() - start < 3.0
+
+
+def test_straight_line_code_is_stopped_at_its_time_limit():
+    body = "\n".join(["    y = sum(r)"] * 400)  # no loop: ~10 ms of C per statement, 4 s in all
+    src = f"import numpy as np\n\ndef controller(x):\n    r = range(1_000_000)\n{body}\n    return x\n"
+    fn = compile_controller(src, isolation="inprocess", time_limit=0.05)
+    start = time.process_time()
+    with pytest.raises(ControllerTimeoutError):
+        fn(np.zeros(3))
+    assert time.process_time() - start < 1.0
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_a_caught_exception_is_a_plain_copy_and_a_limit_cannot_be_caught(mode):
+    src = '''import numpy as np
+
+def controller(x):
+    global phase
+    try:
+        np.add(np.zeros(3), 1.5, out=np.zeros(3, dtype=np.int64))
+    except TypeError as e:
+        phase = str(e)[:40]
+        try:
+            return x + e.ufunc.nin
+        except Exception:  # AttributeError: a plain TypeError has no ufunc
+            pass
+    try:
+        y = {}["missing"]
+    except KeyError as e:
+        assert isinstance(e, KeyError) and str(e) == "'missing'"
+    if x[0] > 0:
+        try:
+            while True:
+                pass
+        except Exception:
+            return x * 0.0  # never reached: the time-out is raised again at the handler
+    return x + 1.0
+'''
+    fn = compile_controller(src, inputs=["x"], isolation=mode)
+    try:
+        np.testing.assert_allclose(fn(np.zeros(2)), np.ones(2))  # e.ufunc is not there
+        assert fn.get_global("phase").startswith("Cannot cast ufunc")
+        with pytest.raises(ControllerTimeoutError):
+            fn(np.ones(2))
+    finally:
+        fn.close()
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_numpy_scalar_types_still_work_as_types_dtypes_and_constructors(mode):
+    src = '''import numpy as np
+
+def controller(x):
+    a = np.zeros(3, np.float32) + np.full(3, 1.0, np.float32)
+    b = x.astype(np.float32).astype(x.dtype.type)
+    ok = isinstance(x[0], np.float64) and isinstance(a[0], (np.float32, np.int8)) and a.dtype == np.float32
+    c = np.float64(2.0) * np.float32(x) + x.dtype.type(1.0) + np.int64(3) + float(np.array([1, 2], np.int8).sum())
+    return (b + c + a) * ok
+'''
+    fn = compile_controller(src, inputs=["x"], isolation=mode)
+    try:
+        x = np.array([0.5, 1.0, 2.0])
+        np.testing.assert_allclose(fn(x), x + (2.0 * x + 1.0 + 3 + 3.0) + 1.0, rtol=1e-6)
+    finally:
+        fn.close()

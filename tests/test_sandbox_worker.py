@@ -115,6 +115,19 @@ def test_disabled_after_repeated_deaths(raw_worker):
         fn(1.0)
 
 
+def test_disabled_after_many_deaths_between_successes(raw_worker):
+    # a time-out every second call never makes three deaths in a row, but costs the host a worker each time
+    fn = raw_worker
+    for k in range(10):
+        np.testing.assert_allclose(fn(1.0), [1.0])
+        with pytest.raises((SandboxResourceError, ProtocolError)):
+            fn._raw_exec("import os\nos._exit(1)\n")
+        if k < 9:
+            assert fn._disabled is None
+    with pytest.raises(SandboxResourceError, match="lost 10 times in 20 calls; the controller is disabled"):
+        fn(1.0)
+
+
 def test_call_batch_matches_single_calls_and_reports_errors_per_item():
     fn = compile_controller("def controller(a, b):\n    if a[0] < 0:\n        raise ValueError('neg')\n"
                             "    return b - a\n")

@@ -72,6 +72,8 @@ _CONT = (list, tuple, dict, set, frozenset)
 _DIVISIONS = frozenset({operator.floordiv, operator.truediv, operator.mod,
                         operator.ifloordiv, operator.itruediv, operator.imod})
 _HASH_WORK = 1e6                  # elements hashing one (nested) tuple may visit
+_STRIP_WORK = 1e8                 # character lookups one strip(chars) may cost (each char is searched for in chars)
+_STR_ORDER_WORK = 5e8             # bytes the comparisons of one key-less sort/max/min of strings may read
 _BULK_HASH = 2048                 # elements of a bulk C hash-table operation (collisions make it quadratic)
 
 
@@ -132,6 +134,46 @@ class _TypeProxy:
 
     def __repr__(self) -> str:
         return f"<class {self._name!r}>"
+
+
+class _ScalarTypeProxy(_TypeProxy):
+    """A numpy scalar type (``np.float64``, ...): ``isinstance`` works, numpy takes it as a dtype
+    (through ``.dtype``), and calling it on an array or list is a charged conversion."""
+
+    __slots__ = ()
+
+    @property
+    def dtype(self):
+        return np.dtype(self._real)
+
+
+_SAFE_EXCEPTIONS = tuple(getattr(builtins, n) for n in _EXCEPTIONS)
+
+
+def sanitized_exception(e: BaseException) -> BaseException:
+    """A fresh exception of the nearest allowed class of ``e``'s with ``e``'s arguments as short plain
+    values: what controller code may hold of an exception it caught (no traceback, frames, numpy ufunc,
+    dtypes or other attributes of the original)."""
+    for k in type(e).__mro__:
+        if k in _SAFE_EXCEPTIONS:
+            break
+    else:
+        k = Exception
+    if k is not type(e):  # numpy's and the sandbox's own errors: their message, which they format themselves
+        try:
+            return k(bounded_text(str(e), 2000))
+        except Exception:  # noqa: BLE001 - a message that cannot be formatted
+            return k(type(e).__name__)
+    args = []  # a builtin exception the code (or Python) made: its arguments may be the code's own values
+    for a in e.args[:4]:
+        t = type(a)
+        if t is str:
+            args.append(bounded_text(a, 2000))
+        elif a is None or t is bool or t is float or (t is int and a.bit_length() <= 64):
+            args.append(a)
+        else:
+            args.append(bounded_repr(a, 200))
+    return k(*args)
 
 
 class _GIter:
@@ -289,6 +331,8 @@ class Guards:
                 return 0
             if t is slice and depth == 0:
                 return 0
+            if depth == 0 and (t is _ScalarTypeProxy or isinstance(x, np.dtype)):
+                return 0
             if t is range:
                 return len(x)
             if isinstance(x, _generic):
@@ -299,7 +343,9 @@ class Guards:
         def check_dtype(d):
             if d is None or d is float or d is int or d is bool or d is complex:
                 return np.dtype(d if d is not None else np.float64)
-            if isinstance(d, _TypeProxy):
+            if type(d) is _ScalarTypeProxy:
+                d = d._real
+            elif isinstance(d, _TypeProxy):
                 raise TypeError(f"dtype {d!r} is not allowed in a controller")
             if isinstance(d, str) and len(d) > 16:
                 raise TypeError("dtype names longer than 16 characters are not allowed")
@@ -333,8 +379,11 @@ class Guards:
                 return r
             if isinstance(r, tuple) or t is list:
                 for e in r:
-                    if type(e) is _ndarray and e.dtype not in ALLOWED_DTYPES:
-                        raise TypeError("a numpy call made a non-numeric array")
+                    if type(e) is _ndarray:
+                        if e.dtype not in ALLOWED_DTYPES:
+                            raise TypeError("a numpy call made a non-numeric array")
+                        if e.nbytes > _SMALL_BYTES:
+                            charge(e.nbytes, "an array")
                 return r
             if isinstance(r, _generic) and r.dtype not in ALLOWED_DTYPES:
                 raise TypeError("a numpy call made a non-numeric value")
@@ -879,6 +928,23 @@ class Guards:
                 charge(o.nbytes * 2, f"ndarray.{name}")
             return check_result(getattr(o, name)(*args, **kw))
 
+        def check_str_order(items, sorting):
+            """Refuse a key-less sort/max/min of strings whose comparisons (memcmp in C, no identity shortcut
+            in a sort) would read too many bytes: about log2(n) comparisons per item when sorting, one for max/min."""
+            n = len(items)
+            if n < 2:
+                return
+            try:
+                total = sum(map(len, items)) if type(items) is not _ndarray else 0
+            except TypeError:  # not all sized: estimate from a strided sample
+                sample = [e for e in _islice(items, 0, None, max(n // 64, 1)) if type(e) is str or type(e) is bytes]
+                total = sum(map(len, sample)) * n / max(len(sample), 1) if sample else 0
+            if total * (max(n.bit_length(), 1) if sorting else 1) > _STR_ORDER_WORK:
+                fail(SandboxResourceError, f"{'sorting' if sorting else 'ordering'} {n} strings of {total / n:.0f} "
+                                           "characters on average is too expensive for a controller")
+
+        self.check_str_order = check_str_order
+
         def seq_method(o, name, args, kw):
             t = type(o)
             if t is str:
@@ -896,6 +962,10 @@ class Guards:
                               "casefold"):
                     if len(o) > 1024:
                         charge(len(o) * 12, f"str.{name}")
+                    chars = args[0] if args else kw.get("chars")
+                    if type(chars) is str and len(chars) > 64 and len(o) * len(chars) > _STRIP_WORK:
+                        fail(SandboxResourceError, f"str.{name} of {len(o)} characters with a set of {len(chars)} "
+                                                   "is too expensive for a controller")
                 return getattr(o, name)(*args, **kw)
             if t is list:
                 if name == "append" or name == "insert":
@@ -916,6 +986,8 @@ class Guards:
                         fail(SandboxResourceError, f"sorting {len(o)} items (limit {max_sort})")
                     if o and type(o[0]) in _CONT and work(o) * 20 > _CMP_WORK:
                         fail(SandboxResourceError, "sorting these nested containers is too expensive")
+                    if "key" not in kw:
+                        check_str_order(o, True)
                     if "key" in kw:
                         kw = {**kw, "key": order_key(kw["key"])}
                     return o.sort(*args, **kw)
@@ -974,8 +1046,33 @@ class Guards:
 
         self.stored = stored
 
+        def caught(e=None):
+            """First statement of every ``except`` and ``finally`` block: a limit the guards raised is raised
+            again (the code cannot carry on past it), and a caught exception is handed over sanitised."""
+            err = st.error
+            if err is not None:
+                raise err[0](err[1])
+            return None if e is None else sanitized_exception(e)
+
+        def star(x):
+            """``*x`` / ``**x`` in a display or call copies x's items: charged like the copy it is."""
+            t = type(x)
+            if t is _ndarray:
+                if x.size > 64:
+                    charge(x.size * 40, "an unpacked array")  # one numpy scalar object per element
+            elif t is list or t is tuple or t is str or t is dict or t is set or t is frozenset or t is range \
+                    or t in _DICT_VIEWS:
+                if len(x) > 64:
+                    charge(len(x) * 8, f"an unpacked {t.__name__}")
+            return x
+
+        self.caught, self.star = caught, star
+
         def mcall(o, name, /, *args, **kw):
+            check_time()
             t = type(o)
+            if name == "type" and isinstance(o, np.dtype):
+                return self.scalar_type(o.type)(*args, **kw)
             if t is _ndarray:
                 return nd_method(o, name, args, kw)
             if t in _SEQS:
@@ -996,6 +1093,8 @@ class Guards:
         def attr(o, name):
             t = type(o)
             value = getattr(o, name)
+            if name == "type" and isinstance(o, np.dtype):  # the scalar type, reached through a dtype
+                return self.scalar_type(value)
             if (t is _ndarray or t in _SEQS or isinstance(o, (_generic, type))) and callable(value):
                 return lambda *a, **k: mcall(o, name, *a, **k)
             return value
@@ -1109,13 +1208,46 @@ class Guards:
             dict=_TypeProxy(dict, make_dict, "dict"), str=_TypeProxy(str, make_str, "str"),
         )
         self._modules: dict = {}
+        scalar_types: dict = {}
+
+        def scalar_type(real):
+            """The proxy of a numpy scalar type (one per type): calling it on an array or list is charged."""
+            if not (isinstance(real, type) and issubclass(real, _generic)):
+                return real
+            proxy = scalar_types.get(real)
+            if proxy is not None:
+                return proxy
+            item, name = np.dtype(real).itemsize, real.__name__
+
+            def make(*args, **kw):
+                if kw or len(args) > 1:
+                    raise TypeError(f"np.{name}() takes one positional argument in a controller")
+                if not args:
+                    return real()
+                x = args[0]
+                t = type(x)
+                if t is str:
+                    if len(x) > 64:
+                        raise ValueError(f"np.{name}() of a string longer than 64 characters")
+                    return real(x)
+                n = cv(x)
+                if t is _ndarray or t is list or t is tuple or t is range:
+                    if n * item > _SMALL_BYTES:
+                        charge(n * item, f"np.{name}")
+                    return check_result(real(x))
+                return real(x)
+
+            proxy = scalar_types[real] = _ScalarTypeProxy(real, make, f"numpy.{name}")
+            return proxy
+
+        self.scalar_type = scalar_type
 
     # ----------------------------------------------------------------------------------------------
     # builtins
     # ----------------------------------------------------------------------------------------------
     def builtins(self) -> dict:
         charge, fail, max_bits, work, order_key = self.charge, self.fail, self.max_bits, self.work, self.order_key
-        st, max_sort, max_ticks = self.st, self.max_sort, int(self.lim["max_ticks"])
+        st, max_sort, max_ticks, check_time = self.st, self.max_sort, int(self.lim["max_ticks"]), self.check_time
         ipow = self.binops["pow"]
         real_range, real_sum, real_pow, real_round = range, sum, pow, round
 
@@ -1126,6 +1258,7 @@ class Guards:
             return r
 
         def g_sum(iterable, /, start=0):
+            check_time()
             if not isinstance(start, (int, float, complex, np.number, np.ndarray)):
                 raise TypeError("sum() of lists/strings is not allowed in a controller; use np.concatenate")
             t = type(iterable)
@@ -1178,7 +1311,8 @@ class Guards:
             sep = sep[:10] if type(sep) is str else " "
             st.printed.append(bounded_text(sep.join(small_str(a) for a in args[:20]), 2000))
 
-        def check_order_args(args, key):
+        def check_order_args(args, key, sorting=False):
+            self.check_time()
             if len(args) == 1:
                 it = args[0]
                 t = type(it)
@@ -1188,6 +1322,8 @@ class Guards:
                         fail(SandboxResourceError, f"{n} items to order (limit {max_sort})")
                     if key is None and t in (list, tuple) and n and type(it[0]) in _CONT and work(it) > 2e6:
                         fail(SandboxResourceError, "ordering these nested containers is too expensive")
+                    if key is None and t is not _ndarray:
+                        self.check_str_order(it, sorting)
             elif any(type(a) in _CONT for a in args) and work(list(args)) > 2e6:
                 fail(SandboxResourceError, "ordering these nested containers is too expensive")
 
@@ -1202,14 +1338,22 @@ class Guards:
         def g_sorted(iterable, /, *, key=None, reverse=False):
             if type(iterable) is _GIter:
                 iterable = self.types["list"](iterable)
-            check_order_args((iterable,), key)
+            check_order_args((iterable,), key, sorting=True)
             n = len(iterable) if hasattr(iterable, "__len__") else 0
             if n > 256:
                 charge(n * 8, "a sorted list")
             return sorted(iterable, key=order_key(key), reverse=reverse)
 
+        def g_all(iterable, /):
+            check_time()
+            return all(iterable)
+
+        def g_any(iterable, /):
+            check_time()
+            return any(iterable)
+
         b = {n: getattr(builtins, n) for n in _PLAIN_BUILTINS + _EXCEPTIONS}
-        b.update(range=g_range, sum=g_sum, pow=g_pow, divmod=g_divmod, round=g_round, print=g_print, max=g_max, min=g_min,
+        b.update(all=g_all, any=g_any, range=g_range, sum=g_sum, pow=g_pow, divmod=g_divmod, round=g_round, print=g_print, max=g_max, min=g_min,
                  sorted=g_sorted, **self.iters, **self.types)
         b["__import__"] = self._import
         return b
@@ -1261,11 +1405,12 @@ class Guards:
                 charge(shape_elems(shape) * itemsize(dt), "an array")
             return est
 
-        def est_like(args, kw):
+        def est_like(args, kw, first=1):
+            # numpy's order: (a, dtype, order, subok, shape); full_like has fill_value before dtype
             proto = args[0] if args else kw.get("a")
-            shape = kw.get("shape", args[3] if len(args) > 3 else None)
+            shape = kw.get("shape", args[first + 3] if len(args) > first + 3 else None)
             n = shape_elems(shape) if shape is not None else int(np.size(proto))
-            dt = kw.get("dtype", args[1] if len(args) > 1 else None)
+            dt = kw.get("dtype", args[first] if len(args) > first else None)
             charge(n * itemsize(dt, np.asarray(proto).itemsize if type(proto) is _ndarray else 8), "an array")
 
         def est_arange(args, kw):
@@ -1275,6 +1420,7 @@ class Guards:
             start, stop, step = 0, None, 1
             if len(nums) == 1:
                 stop = nums[0]
+                step = kw.get("step", 1)
             elif len(nums) >= 2:
                 start, stop = nums[0], nums[1]
                 step = nums[2] if len(nums) > 2 else kw.get("step", 1)
@@ -1372,10 +1518,16 @@ class Guards:
             if type(a) is _ndarray:
                 charge(_nonzero_index_bytes(a), "the indices of nonzero elements")
 
+        def est_gradient(args, kw):
+            f = args[0] if args else kw.get("f")
+            if type(f) is _ndarray:  # one float64 array of f's size per axis
+                charge(f.size * max(f.ndim, 1) * 8, "np.gradient")
+
         estimates = {
-            "nonzero": est_nonzero, "argwhere": est_nonzero, "flatnonzero": est_nonzero,
+            "gradient": est_gradient, "nonzero": est_nonzero, "argwhere": est_nonzero, "flatnonzero": est_nonzero,
             "zeros": est_create(1), "ones": est_create(1), "empty": est_create(1), "full": est_create(2),
-            "zeros_like": est_like, "ones_like": est_like, "empty_like": est_like, "full_like": est_like,
+            "zeros_like": est_like, "ones_like": est_like, "empty_like": est_like,
+            "full_like": lambda args, kw: est_like(args, kw, first=2),
             "arange": est_arange, "linspace": est_linspace, "eye": est_eye, "identity": est_identity,
             "tile": est_tile, "repeat": est_repeat, "outer": est_outer, "diag": est_diag, "dot": est_matmul,
             "matmul": est_matmul, "inner": est_matmul, "vdot": est_matmul, "polyfit": est_polyfit,
@@ -1394,9 +1546,12 @@ class Guards:
             if fn is None:
                 continue
             ns[n] = guard(fn, n, estimates.get(n))
-        for n in _NP_CONSTS + _NP_TYPES:
+        for n in _NP_CONSTS:
             if hasattr(np, n):
                 ns[n] = getattr(np, n)
+        for n in _NP_TYPES:
+            if hasattr(np, n):
+                ns[n] = self.scalar_type(getattr(np, n))
 
         def no_ndarray(*args, **kwargs):
             raise TypeError("np.ndarray(...) is not available in a controller; use np.zeros or np.array")

@@ -139,6 +139,8 @@ def build_namespace(guards: Guards, allowed_names: Mapping[str, Any]) -> tuple[d
         "__rl_fmt__": guards.fmt,
         "__rl_chain__": guards.chain,
         "__rl_store__": guards.stored,
+        "__rl_caught__": guards.caught,
+        "__rl_star__": guards.star,
         "__rl_slice__": slice,
         "np": np_proxy,
         "numpy": np_proxy,

@@ -121,4 +121,4 @@ trace transpose all any choose compress conj conjugate diagonal partition argpar
 CONTAINER_METHODS = frozenset("""append insert join extend count index remove upper lower strip lstrip rstrip title capitalize
 swapcase casefold split rsplit splitlines items union intersection difference symmetric_difference update
 intersection_update difference_update symmetric_difference_update issubset issuperset isdisjoint""".split())
-HOOKED_ATTRIBUTES = NDARRAY_METHODS | CONTAINER_METHODS
+HOOKED_ATTRIBUTES = NDARRAY_METHODS | CONTAINER_METHODS | {"type"}  # dtype.type: the scalar type, proxied

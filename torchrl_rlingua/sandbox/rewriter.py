@@ -11,7 +11,11 @@ routed through the guards (``__rl_*__`` names in the controller's namespace, see
 * ``(a, b)`` with a non-constant element -> ``__rl_tup__((a, b))`` (nesting depth);
 * ``def f(*a)`` / ``lambda *a:`` check ``a``'s nesting depth on entry;
 * ``f"{x}"`` -> ``f"{__rl_fmt__(x)}"`` (size of what is formatted);
-* every loop body, function body, lambda and comprehension element ticks ``__rl_tick__()``.
+* ``except E as e:`` -> ``e = __rl_caught__(e)`` first (a sanitised copy; a limit raised by the guards is
+  raised again), ``except E:`` and ``finally:`` start with ``__rl_caught__()``;
+* ``*x`` in a display or call -> ``*__rl_star__(x)`` (the copy is charged);
+* every loop body, function body, lambda and comprehension element ticks ``__rl_tick__()``, and so does
+  every fourth statement of a block.
 """
 from __future__ import annotations
 
@@ -157,6 +161,31 @@ class _Rewriter(ast.NodeTransformer):
         node.value = _call("__rl_fmt__", [node.value], node.value)
         return node
 
+    # -- caught exceptions and starred operands ------------------------------------------------
+    def visit_ExceptHandler(self, node):
+        # a limit the guards raised is not caught (it is raised again at once), and ``e`` is a fresh
+        # exception of the nearest allowed class with the message only: no numpy ufunc, dtypes or frames
+        self.generic_visit(node)
+        if node.name:
+            target = ast.copy_location(ast.Name(id=node.name, ctx=ast.Store()), node)
+            check = ast.Assign(targets=[target], value=_call("__rl_caught__", [_name(node.name, node)], node))
+        else:
+            check = ast.Expr(value=_call("__rl_caught__", [], node))
+        node.body = [ast.copy_location(check, node)] + node.body
+        return node
+
+    def visit_Try(self, node):
+        self.generic_visit(node)
+        if node.finalbody:
+            node.finalbody = [ast.copy_location(ast.Expr(value=_call("__rl_caught__", [], node)), node)] + node.finalbody
+        return node
+
+    def visit_Starred(self, node):
+        self.generic_visit(node)
+        if isinstance(node.ctx, ast.Load):  # ``[*x]``, ``f(*x)``: a copy of x's items, charged
+            node.value = _call("__rl_star__", [node.value], node.value)
+        return node
+
     # -- ticks and varargs ----------------------------------------------------------------------
     def _tick_body(self, node):
         self.generic_visit(node)
@@ -186,5 +215,26 @@ class _Rewriter(ast.NodeTransformer):
         return node
 
 
+_STATEMENTS_PER_TICK = 4
+
+
+def _tick_straight_lines(tree: ast.AST) -> None:
+    """A tick before every fourth statement of a block: straight-line code has no loop to tick in, and
+    each statement may be one bounded C-level operation (a sum over a range, a list scan)."""
+    for node in ast.walk(tree):
+        for field in ("body", "orelse", "finalbody"):
+            block = getattr(node, field, None)
+            if not isinstance(block, list) or len(block) <= _STATEMENTS_PER_TICK or not isinstance(block[0], ast.stmt):
+                continue
+            out = []
+            for i, stmt in enumerate(block):
+                if i and i % _STATEMENTS_PER_TICK == 0:
+                    out.append(_tick_stmt(stmt))
+                out.append(stmt)
+            setattr(node, field, out)
+
+
 def rewrite(tree: ast.Module, module_aliases=None) -> ast.Module:
-    return ast.fix_missing_locations(_Rewriter(module_aliases).visit(tree))
+    tree = _Rewriter(module_aliases).visit(tree)
+    _tick_straight_lines(tree)
+    return ast.fix_missing_locations(tree)

@@ -85,6 +85,10 @@ GRACE_CPU_S = 1.0          # CPU seconds past the in-worker limit before the wor
 WALL_FACTOR = 30.0         # wall-clock cap = max(WALL_MIN_S, WALL_FACTOR * CPU budget)
 WALL_MIN_S = 30.0
 MAX_CONSECUTIVE_DEATHS = 3
+#: workers a controller may lose over its life with successes in between (each loss costs ~1 s of the
+#: host's time), once they are more than ``MAX_DEATH_RATE`` of its calls
+MAX_TOTAL_DEATHS = 10
+MAX_DEATH_RATE = 0.05
 
 
 class _Default:
@@ -256,6 +260,8 @@ class WorkerController:
         self._owner = os.getpid()
         self._globals: dict = {}
         self._deaths = 0
+        self._total_deaths = 0
+        self._answered = 0
         self._disabled: Optional[str] = None
         self.pid: Optional[int] = None
         self._set_params(params)
@@ -453,9 +459,14 @@ class WorkerController:
     def _died(self) -> None:
         self._kill()
         self._deaths += 1
+        self._total_deaths += 1
         if self._deaths >= int(self._options.get("max_consecutive_deaths", MAX_CONSECUTIVE_DEATHS)):
             self._disabled = (f"the sandbox worker of this controller was lost {self._deaths} times in a row; "
                               "the controller is disabled")
+        elif self._total_deaths >= int(self._options.get("max_total_deaths", MAX_TOTAL_DEATHS)) \
+                and self._total_deaths > MAX_DEATH_RATE * (self._answered + self._total_deaths):
+            self._disabled = (f"the sandbox worker of this controller was lost {self._total_deaths} times in "
+                              f"{self._answered + self._total_deaths} calls; the controller is disabled")
 
     def _ensure(self) -> None:
         if self._owner != os.getpid():  # a forked copy: the parent's worker is not ours
@@ -518,6 +529,7 @@ class WorkerController:
                 self._died()
                 raise protocol.ProtocolError(f"the sandbox worker broke the protocol ({err}); it was killed") from None
             self._deaths = 0
+            self._answered += 1
         if isinstance(out, BaseException):
             raise out
         return out
@@ -541,6 +553,7 @@ class WorkerController:
                     if reply.get("ok") is False:
                         raise_err = exception_from_description(reply)
                         self._deaths = 0
+                        self._answered += 1
                         raise raise_err
                     raise protocol.ProtocolError("malformed batch reply")
                 outs = [self._outcome(r) if isinstance(r, dict) else None for r in results]
@@ -550,6 +563,7 @@ class WorkerController:
                 self._died()
                 raise protocol.ProtocolError(f"the sandbox worker broke the protocol ({err}); it was killed") from None
             self._deaths = 0
+            self._answered += len(calls)
         return outs
 
     def get_global(self, name: str, default=None):
