@@ -470,3 +470,69 @@ def controller(x):
         np.testing.assert_allclose(fn(x), x + (2.0 * x + 1.0 + 3 + 3.0) + 1.0, rtol=1e-6)
     finally:
         fn.close()
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_walrus_in_chains_and_numpy_errors_behave_as_unsandboxed(mode):
+    src = '''import numpy as np
+
+def safe_solve(a, b):
+    try:
+        return np.linalg.solve(a, b)
+    except np.linalg.LinAlgError as err:
+        raise err
+
+def controller(x):
+    if 0 < (dist := np.linalg.norm(x)) < 10:
+        x = x / dist
+    vals = [y for v in x if 0 <= (y := 2 * v) <= 10 < 11]
+    tail = [v for v in x if v < 0.5 < (w := 1.0)]  # a walrus past the first operand: evaluated eagerly
+    try:
+        safe_solve(np.zeros((3, 3)), x)
+        solved = 0.0
+    except np.linalg.LinAlgError as e:
+        solved = 1.0 if isinstance(e, np.linalg.LinAlgError) and "ingular" in str(e) else -1.0
+    return x * 0.0 + dist + len(vals) + solved + len(tail) * w
+'''
+    fn = compile_controller(src, inputs=["x"], isolation=mode)
+    try:
+        x = np.array([3.0, 4.0, 0.0])
+        plain = {"np": np}
+        exec(src, plain)  # the same code unsandboxed
+        np.testing.assert_allclose(fn(x), plain["controller"](x.copy()))
+        np.testing.assert_allclose(fn(x), np.full(3, 5.0 + 3 + 1.0 + 1 * 1.0))
+    finally:
+        fn.close()
+
+
+REFUSED_IN_ROUND_FOUR = {
+    "np.diff of a huge order": "y = np.diff(x, n=20_000_000)",
+    "bytes.strip with a huge set": "y = (b'a' * 30_000).strip(b'b' * 16_000_000 + b'a')",
+    "startswith with many long prefixes": "p = 'a' * 4_000_000 + 'c'\n    y = ('a' * 4_000_002).startswith((p,) * 60_000)",
+    "a dict view operation on many items": "y = {1: 0}.keys().isdisjoint([0] * 1_000_000)",
+    "a numpy call with many arguments": "t = (0,) * 2_000_000\n    y = np.atleast_1d(*t)",
+    "max of many long equal strings": "big = 'y' * 16_000_000\n    y = max(*([big, big[:-1] + 'y'] * 20_000))",
+    "sorting a dict's long string values": "big = 'y' * 16_000_000\n    pair = (big, big[:-1] + 'y')\n    "
+                                           "y = sorted({i: pair[i % 2] for i in range(15_000)}.values())",
+    "list.sort(key=None) of long strings": "big = 'y' * 16_000_000\n    z = [big, big[:-1] + 'y'] * 15_000\n    z.sort(key=None)",
+}
+
+
+@pytest.mark.parametrize("what", sorted(REFUSED_IN_ROUND_FOUR))
+def test_round_four_work_is_refused_before_it_runs(what):
+    src = f"import numpy as np\n\ndef controller(x):\n    {REFUSED_IN_ROUND_FOUR[what]}\n    return x\n"
+    fn = compile_controller(src, isolation="inprocess", time_limit=60.0)  # only the guard may stop it
+    start = time.process_time()
+    with pytest.raises((SandboxResourceError, ValueError), match="too expensive|would take|limit|larger than the axis"):
+        fn(np.zeros(3))
+    assert time.process_time() - start < 3.0
+
+
+def test_many_bounded_operations_in_one_expression_stop_at_the_time_limit():
+    terms = ", ".join(["np.linalg.eigvals(a)"] * 150)  # each within the linear-algebra estimate, 50 ms apiece
+    src = f"import numpy as np\n\ndef controller(x):\n    a = np.ones((368, 368)) + np.eye(368)\n    y = [{terms}]\n    return x\n"
+    fn = compile_controller(src, isolation="inprocess", time_limit=0.05)
+    start = time.process_time()
+    with pytest.raises(ControllerTimeoutError):
+        fn(np.zeros(3))
+    assert time.process_time() - start < 2.0

@@ -74,6 +74,8 @@ _DIVISIONS = frozenset({operator.floordiv, operator.truediv, operator.mod,
 _HASH_WORK = 1e6                  # elements hashing one (nested) tuple may visit
 _STRIP_WORK = 1e8                 # character lookups one strip(chars) may cost (each char is searched for in chars)
 _STR_ORDER_WORK = 5e8             # bytes the comparisons of one key-less sort/max/min of strings may read
+_SET_OPERATIONS = frozenset("""union intersection difference symmetric_difference update intersection_update
+difference_update symmetric_difference_update issubset issuperset isdisjoint copy""".split())
 _BULK_HASH = 2048                 # elements of a bulk C hash-table operation (collisions make it quadratic)
 
 
@@ -147,7 +149,8 @@ class _ScalarTypeProxy(_TypeProxy):
         return np.dtype(self._real)
 
 
-_SAFE_EXCEPTIONS = tuple(getattr(builtins, n) for n in _EXCEPTIONS)
+#: the exception classes code can name (``np.linalg.LinAlgError`` through the linalg proxy)
+_SAFE_EXCEPTIONS = (np.linalg.LinAlgError, *(getattr(builtins, n) for n in _EXCEPTIONS))
 
 
 def sanitized_exception(e: BaseException) -> BaseException:
@@ -378,6 +381,8 @@ class Guards:
                     charge(n, "an array")
                 return r
             if isinstance(r, tuple) or t is list:
+                if len(r) > 64:
+                    charge(len(r) * 120, "the arrays of a numpy call")  # an array object each
                 for e in r:
                     if type(e) is _ndarray:
                         if e.dtype not in ALLOWED_DTYPES:
@@ -559,6 +564,7 @@ class Guards:
             spent = [0.0]
 
             def checked_key(item):
+                check_time()
                 r = key(item)
                 t = type(r)
                 if t in _CONT:
@@ -775,6 +781,7 @@ class Guards:
         self.scan_cost = scan_cost
 
         def g_in(a, b):
+            check_time()
             tb = type(b)
             if tb is list or tb is tuple:
                 if scan_cost(a, len(b)) > _CMP_WORK:
@@ -791,10 +798,12 @@ class Guards:
         self.cmps["notin"] = lambda a, b: not g_in(a, b)
         pairs = {**self.cmps, "is": operator.is_, "isnot": operator.is_not}
 
-        def chain(ops, left, *rights):
-            """``left op0 rights[0]() op1 rights[1]() ...`` with Python's short-circuit semantics."""
-            for op, right in zip(ops, rights):
-                right = right()
+        def chain(ops, lazy, left, *rights):
+            """``left op0 rights[0] op1 rights[1] ...`` with Python's short-circuit semantics: a right
+            operand flagged in ``lazy`` is a thunk, evaluated only while the chain holds."""
+            for op, is_lazy, right in zip(ops, lazy, rights):
+                if is_lazy:
+                    right = right()
                 result = pairs[op](left, right)
                 if not result:
                     return result
@@ -945,6 +954,29 @@ class Guards:
 
         self.check_str_order = check_str_order
 
+        def str_like_method(o, name, args, kw):
+            """The hooked methods of a str, bytes or bytearray other than join."""
+            what = f"{type(o).__name__}.{name}"
+            if name in ("split", "rsplit", "splitlines"):
+                charge(len(o) * 32, f"a split {type(o).__name__}")  # up to len/2 pieces, an object each
+            elif name in ("upper", "lower", "strip", "lstrip", "rstrip", "title", "capitalize", "swapcase",
+                          "casefold"):
+                if len(o) > 1024:
+                    charge(len(o) * 12, what)
+                chars = args[0] if args else kw.get("chars")
+                if type(chars) in (str, bytes, bytearray) and len(chars) > 64 and len(o) * len(chars) > _STRIP_WORK:
+                    fail(SandboxResourceError, f"{what} of {len(o)} characters with a set of {len(chars)} "
+                                               "is too expensive for a controller")
+            elif name in ("startswith", "endswith"):
+                affixes = args[0] if args else kw.get("prefix", kw.get("suffix"))
+                if type(affixes) is tuple:
+                    if len(affixes) > 4096:
+                        fail(SandboxResourceError, f"{what} with {len(affixes)} candidates (limit 4096)")
+                    read = sum(min(len(a), len(o)) for a in affixes if type(a) in (str, bytes, bytearray))
+                    if read > _STR_ORDER_WORK:
+                        fail(SandboxResourceError, f"{what} of these candidates is too expensive for a controller")
+            return getattr(o, name)(*args, **kw)
+
         def seq_method(o, name, args, kw):
             t = type(o)
             if t is str:
@@ -956,17 +988,7 @@ class Guards:
                             n += len(p) * (1 if p.isascii() else 4)
                     charge(n, "a joined string")
                     return o.join(parts)
-                if name in ("split", "rsplit", "splitlines"):
-                    charge(len(o) * 8, "a split string")
-                elif name in ("upper", "lower", "strip", "lstrip", "rstrip", "title", "capitalize", "swapcase",
-                              "casefold"):
-                    if len(o) > 1024:
-                        charge(len(o) * 12, f"str.{name}")
-                    chars = args[0] if args else kw.get("chars")
-                    if type(chars) is str and len(chars) > 64 and len(o) * len(chars) > _STRIP_WORK:
-                        fail(SandboxResourceError, f"str.{name} of {len(o)} characters with a set of {len(chars)} "
-                                                   "is too expensive for a controller")
-                return getattr(o, name)(*args, **kw)
+                return str_like_method(o, name, args, kw)
             if t is list:
                 if name == "append" or name == "insert":
                     stored(args[-1] if args else None)
@@ -986,9 +1008,9 @@ class Guards:
                         fail(SandboxResourceError, f"sorting {len(o)} items (limit {max_sort})")
                     if o and type(o[0]) in _CONT and work(o) * 20 > _CMP_WORK:
                         fail(SandboxResourceError, "sorting these nested containers is too expensive")
-                    if "key" not in kw:
+                    if kw.get("key") is None:
                         check_str_order(o, True)
-                    if "key" in kw:
+                    if kw.get("key") is not None:
                         kw = {**kw, "key": order_key(kw["key"])}
                     return o.sort(*args, **kw)
                 if name in ("count", "index", "remove"):
@@ -1077,10 +1099,19 @@ class Guards:
                 return nd_method(o, name, args, kw)
             if t in _SEQS:
                 return seq_method(o, name, args, kw)
-            if (t is bytes or t is bytearray) and name == "join":
-                parts = list(args[0]) if args else []
-                charge(len(o) * len(parts) + sum(len(p) for p in parts if type(p) in (bytes, bytearray)), "joined bytes")
-                return o.join(parts)
+            if t is bytes or t is bytearray:
+                if name == "join":
+                    parts = list(args[0]) if args else []
+                    charge(len(o) * len(parts) + sum(len(p) for p in parts if type(p) in (bytes, bytearray)),
+                           "joined bytes")
+                    return o.join(parts)
+                return str_like_method(o, name, args, kw)
+            if t in _DICT_VIEWS and name in _SET_OPERATIONS:
+                n = len(o) + sum(len(a) if hasattr(a, "__len__") else _BULK_HASH for a in args)
+                if n > _BULK_HASH:
+                    fail(SandboxResourceError, f"a dict view operation on {n} elements (limit {_BULK_HASH}; use a loop)")
+                check_rehash(f"{t.__name__}.{name}", *args)
+                return getattr(o, name)(*args, **kw)
             if isinstance(o, _generic):  # a numpy scalar has the array methods, unguarded: call them on a 0-d array
                 r = nd_method(np.asarray(o), name, args, kw)
                 return r[()] if type(r) is _ndarray and r.ndim == 0 else r
@@ -1313,9 +1344,15 @@ class Guards:
 
         def check_order_args(args, key, sorting=False):
             self.check_time()
+            if len(args) > 1 and key is None:
+                self.check_str_order(args, sorting)
             if len(args) == 1:
                 it = args[0]
                 t = type(it)
+                if t in _DICT_VIEWS:
+                    if len(it) > max_sort:
+                        fail(SandboxResourceError, f"{len(it)} items to order (limit {max_sort})")
+                    it, t = list(it), list
                 if t in _CONT or t is _ndarray:
                     n = len(it)
                     if n > max_sort and t is not _ndarray:
@@ -1366,7 +1403,12 @@ class Guards:
 
         needs_out = isinstance(fn, np.ufunc) or name == "clip"
 
+        check_time = self.check_time
+
         def guarded(*args, **kwargs):
+            check_time()
+            if len(args) > 64:  # np.atleast_1d(*many), np.broadcast_arrays(*many): an array object per argument
+                charge(len(args) * 120, f"np.{name} of {len(args)} arguments")
             n = check_args(args, kwargs, kw_allowed)
             if needs_out and "where" in kwargs and kwargs.get("out") is None:
                 raise TypeError(_WHERE_NEEDS_OUT)
@@ -1518,13 +1560,23 @@ class Guards:
             if type(a) is _ndarray:
                 charge(_nonzero_index_bytes(a), "the indices of nonzero elements")
 
+        def est_diff(args, kw):
+            a = args[0] if args else kw.get("a")
+            order = kw.get("n", args[1] if len(args) > 1 else 1)
+            if type(order) is not int and not isinstance(order, np.integer):
+                raise TypeError("np.diff: n must be an integer")
+            axis_len = np.shape(a)[kw.get("axis", -1)] if np.ndim(a) else 1
+            if int(order) > max(axis_len, 1):  # numpy loops n times in Python, past an empty result
+                raise ValueError(f"np.diff: order {int(order)} is larger than the axis ({axis_len})")
+            charge(int(np.size(a)) * 8, "np.diff")
+
         def est_gradient(args, kw):
             f = args[0] if args else kw.get("f")
             if type(f) is _ndarray:  # one float64 array of f's size per axis
                 charge(f.size * max(f.ndim, 1) * 8, "np.gradient")
 
         estimates = {
-            "gradient": est_gradient, "nonzero": est_nonzero, "argwhere": est_nonzero, "flatnonzero": est_nonzero,
+            "gradient": est_gradient, "diff": est_diff, "nonzero": est_nonzero, "argwhere": est_nonzero, "flatnonzero": est_nonzero,
             "zeros": est_create(1), "ones": est_create(1), "empty": est_create(1), "full": est_create(2),
             "zeros_like": est_like, "ones_like": est_like, "empty_like": est_like,
             "full_like": lambda args, kw: est_like(args, kw, first=2),
@@ -1750,6 +1802,19 @@ def state_bytes(roots, budget_nodes: int = 200_000, check_time=None) -> float:
             s = getattr(o, "__self__", None)
             if isinstance(s, (list, dict, set, _ndarray, str, tuple)):
                 stack.append(s)
+        elif t.__name__ == "function" and getattr(o, "__closure__", None):
+            # a wrapper the guards made (``x.copy`` read as a value): what it closes over, not its code
+            total += 160
+            for cell in o.__closure__:
+                try:
+                    v = cell.cell_contents
+                except ValueError:
+                    continue
+                if not callable(v):
+                    stack.append(v)
+        elif t in _DICT_VIEWS or t.__name__.endswith("iterator"):
+            total += 64
+            stack.extend(r for r in gc.get_referents(o) if type(r) is not type)
         elif t is range or t is slice:
             total += 48
         elif isinstance(o, _generic):

@@ -120,5 +120,6 @@ trace transpose all any choose compress conj conjugate diagonal partition argpar
 #: methods of str/list/dict/set guarded for size or cost
 CONTAINER_METHODS = frozenset("""append insert join extend count index remove upper lower strip lstrip rstrip title capitalize
 swapcase casefold split rsplit splitlines items union intersection difference symmetric_difference update
-intersection_update difference_update symmetric_difference_update issubset issuperset isdisjoint""".split())
+intersection_update difference_update symmetric_difference_update issubset issuperset isdisjoint startswith
+endswith""".split())
 HOOKED_ATTRIBUTES = NDARRAY_METHODS | CONTAINER_METHODS | {"type"}  # dtype.type: the scalar type, proxied

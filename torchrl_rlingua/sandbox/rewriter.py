@@ -3,7 +3,8 @@ routed through the guards (``__rl_*__`` names in the controller's namespace, see
 
 * ``a + b`` -> ``__rl_add__(a, b)`` (every binary operator; ``x += y`` -> ``x = __rl_iadd__(x, y)``);
 * ``a < b`` -> ``__rl_lt__(a, b)``, ``a in b`` -> ``__rl_in__(a, b)``; ``a < b <= c`` ->
-  ``__rl_chain__(("lt", "le"), a, lambda: b, lambda: c)`` (guarded pairs, operands evaluated lazily, once);
+  ``__rl_chain__(("lt", "le"), (False, True), a, b, lambda: c)`` (guarded pairs, each operand evaluated once,
+  the third and later lazily unless they hold a walrus);
 * ``x[i]`` (load) -> ``__rl_getitem__(x, i)``; ``x[i] = v`` -> ``x[i] = __rl_store__(v)`` (what a
   container keeps counts towards the state measured across calls);
 * ``x.m(...)`` / ``x.m`` for the hooked method names -> ``__rl_mcall__(x, "m", ...)`` /
@@ -84,11 +85,17 @@ class _Rewriter(ast.NodeTransformer):
 
         if len(ops) == 1:
             return pair(ops[0], node.left, node.comparators[0])
-        # a < b < c  ->  __rl_chain__(("lt", "lt"), a, lambda: b, lambda: c): each operand evaluated at
-        # most once and only while the chain holds (a walrus would be refused in a comprehension's iterable)
+        # a < b < c  ->  __rl_chain__(("lt", "lt"), (False, True), a, b, lambda: c): each operand evaluated
+        # at most once, the third and later only while the chain holds (a walrus in a rewritten temporary
+        # would be refused in a comprehension's iterable). An operand holding a walrus stays in place,
+        # evaluated eagerly, so that its name is bound where the code expects it (``0 < (d := f(x)) < 1``).
         names = ast.Tuple(elts=[ast.Constant(_CHAIN_NAMES[type(op)]) for op in ops], ctx=ast.Load())
-        thunks = [ast.copy_location(ast.Lambda(args=_NO_ARGS(), body=right), right) for right in node.comparators]
-        return _call("__rl_chain__", [names, node.left, *thunks], node)
+        lazy = [i > 0 and not any(isinstance(n, ast.NamedExpr) for n in ast.walk(right))
+                for i, right in enumerate(node.comparators)]
+        rights = [ast.copy_location(ast.Lambda(args=_NO_ARGS(), body=right), right) if is_lazy else right
+                  for is_lazy, right in zip(lazy, node.comparators)]
+        flags = ast.Tuple(elts=[ast.Constant(f) for f in lazy], ctx=ast.Load())
+        return _call("__rl_chain__", [names, flags, node.left, *rights], node)
 
     def visit_AugAssign(self, node):
         self.generic_visit(node)
