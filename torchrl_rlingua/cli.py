@@ -226,11 +226,11 @@ def cmd_prompt(args) -> int:
 
 def cmd_check(args) -> int:
     from .llm.evaluation import dry_run, evaluate_candidate
-    from .controllers.loading import load_controller_file, read_controller_header, read_controller_source
+    from .controllers.loading import header_task, load_controller_file, read_controller_source
     from .llm.tasks import load_task
 
     source = read_controller_source(args.file)
-    task_name = args.task or read_controller_header(source).get("task")
+    task_name = args.task or header_task(source)
     if not task_name:
         raise SystemExit("rlingua: which task? pass --task (the file has no '# rlingua-task:' header)")
     task = load_task(task_name)
@@ -355,13 +355,16 @@ def user_errors() -> tuple[type[BaseException], ...]:
     a controller file the sandbox refuses): one line each, never a traceback."""
     from .controllers import ControllerFileError, UnknownVariantError
     from .llm.tasks import TaskFileError
+    from .llm.transcript import TranscriptError
     from .results.experiments import ExperimentError
     from .sandbox import UnsafeCodeError
     from .tasks.registry import UnknownTaskError
+    from .train.config import ConfigError
     from .train.run_dir import RunFolderError
 
     return (UnknownTaskError, UnknownVariantError, ControllerFileError, RunFolderError, TaskFileError, ExperimentError,
-            UnsafeCodeError, FileNotFoundError, IsADirectoryError, NotADirectoryError)
+            TranscriptError, ConfigError, UnsafeCodeError, FileNotFoundError, FileExistsError, IsADirectoryError,
+            NotADirectoryError)
 
 
 def describe_user_error(err: BaseException) -> str:

@@ -35,12 +35,30 @@ def read_controller_source(path) -> str:
 _HEADER = re.compile(r"^#\s*rlingua-(task|inputs|design):\s*(.+?)\s*$", re.MULTILINE)
 
 
+_HEADER_TASK = re.compile(r"[A-Za-z][A-Za-z0-9_\-]{0,63}")
+
+
 def read_controller_header(source: str) -> dict:
-    """``{"task": ..., "inputs": [...], "design": ...}`` from the ``# rlingua-...:`` comment lines."""
+    """``{"task": ..., "inputs": [...], "design": ...}`` from the ``# rlingua-...:`` comment lines (the
+    first of each key counts: the header a pipeline writes comes before any the code itself holds)."""
     out = {}
     for key, value in _HEADER.findall(source):
-        out[key] = [v.strip() for v in value.split(",") if v.strip()] if key == "inputs" else value
+        if key not in out:
+            out[key] = [v.strip() for v in value.split(",") if v.strip()] if key == "inputs" else value
     return out
+
+
+def header_task(source: str) -> Optional[str]:
+    """The task a controller file's ``# rlingua-task:`` header names, which may only be a registered task's
+    name: a file (or the LLM that wrote it) must not make the host import a module or read a task file,
+    which ``--task MODULE:NAME`` / a task file path on the command line may do."""
+    task = read_controller_header(source).get("task")
+    if task is not None and not _HEADER_TASK.fullmatch(task):
+        from ..sandbox.errors import bounded_text
+
+        raise ControllerFileError(f"the file's '# rlingua-task:' header names {bounded_text(task, 80)!r}: a header may "
+                                  "only name a registered task (pass --task to use a task module or task file)")
+    return task
 
 
 def _primitives(spec: Optional[TaskSpec]) -> dict:
@@ -71,7 +89,7 @@ def load_controller_file(
     path = Path(path)
     source = read_controller_source(path)
     header = read_controller_header(source)
-    task = task or header.get("task")
+    task = task or header_task(source)
     spec = get_task(task) if task else None
     if inputs is None and spec is not None:
         inputs = list(spec.observations.names)

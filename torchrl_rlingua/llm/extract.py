@@ -54,12 +54,32 @@ def _defines(code: str, entry: str) -> bool:
     return re.search(rf"^\s*def\s+{re.escape(entry)}\s*\(", code, re.MULTILINE) is not None
 
 
+_MAX_TRIMS = 200
+
+
 def _trim_to_parse(lines: list) -> Optional[str]:
-    """Drop trailing lines until what is left parses (prose after an unfenced function)."""
-    for end in range(len(lines), 0, -1):
+    """Drop trailing lines until what is left parses (prose after an unfenced function). Each failed parse
+    jumps back to the line the error names, and there are at most ``_MAX_TRIMS`` tries: dropping one
+    line at a time would parse a long reply once per line."""
+    end = len(lines)
+    for _ in range(_MAX_TRIMS):
+        if end <= 0:
+            return None
         code = "\n".join(lines[:end]).rstrip()
-        if code and _parses(code):
-            return code
+        try:
+            if code:
+                ast.parse(code)
+                return code
+        except SyntaxError as err:
+            if err.lineno and err.lineno < end:
+                end = err.lineno  # keep the line the error names for one more try, then drop it
+                continue
+        except (RecursionError, MemoryError):
+            return None  # nested too deeply to parse (one try: a caught RecursionError inside the parser
+            # can leave CPython 3.11's AST depth counter off, and the next compile() fails)
+        except ValueError:
+            pass
+        end -= 1
     return None
 
 

@@ -17,6 +17,7 @@ usable code is answered with a repair request, stage ``<stage>/repair_<j>`` (at 
 from __future__ import annotations
 
 import json
+import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,8 +29,11 @@ from .extract import NoCodeError, extract_code
 from .feedback import auto_feedback
 from .prompts import build_prompts, feedback_prompt, parse_phases, repair_prompt
 from ..sandbox import ControllerTimeoutError, SandboxResourceError, UnsafeCodeError, compile_controller
+from ..sandbox.errors import bounded_text
 from .tasks import PromptTask, load_task
 from .transcript import Exchange, Transcript, now_iso
+
+_HEADER_LINE = re.compile(r"^#\s*rlingua-(task|inputs|design):.*\n?", re.MULTILINE)
 
 __all__ = ["synthesize", "SynthesisResult", "NoUsableCodeError", "accept_reply", "controller_file_text",
            "FEEDBACK_MODES"]
@@ -120,11 +124,13 @@ def controller_file_text(task: PromptTask, code: str, *, round_index: int, succe
         "# Load it with torchrl_rlingua.llm.load_controller_file(path): it is compiled in the sandbox.",
         "",
     ]
+    code = _HEADER_LINE.sub("", code)  # only the header written here describes the file
     return "\n".join(head) + code.rstrip("\n") + "\n"
 
 
 def _default_interact(prompt: str) -> Optional[str]:
-    print(prompt, flush=True)
+    # the prompt quotes the model's own text (its phases): terminal escapes are shown, not obeyed
+    print("\n".join(bounded_text(line, 20_000) for line in prompt.split("\n")), flush=True)
     lines = []
     while True:
         try:

@@ -135,13 +135,13 @@ def repair_prompt(problem: str, entry: str = "controller") -> str:
     )
 
 
-_PHASE_RE = re.compile(r"^\W*phase\s*(\d+)\s*[:.)-]\s*(.+?)\s*$", re.IGNORECASE | re.MULTILINE)
+_PHASE_RE = re.compile(r"^\W*phase\s*(\d{1,4})\s*[:.)-]\s*(.+?)\s*$", re.IGNORECASE | re.MULTILINE)
 
 
 def parse_phases(answer: str) -> dict:
     """``{phase number: "move above the object; be open"}`` from a filled-in stage-1 template."""
     phases: dict = {}
-    for num, text in _PHASE_RE.findall(answer or ""):
+    for num, text in _PHASE_RE.findall(answer if isinstance(answer, str) else ""):
         text = re.sub(r"^the gripper should\s+", "", text.strip().rstrip("."), flags=re.IGNORECASE)
         n = int(num)
         phases[n] = f"{phases[n]}; {text}" if n in phases else text

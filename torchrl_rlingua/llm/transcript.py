@@ -10,7 +10,11 @@ from typing import Optional
 
 FORMAT = "rlingua-transcript/1"
 
-__all__ = ["Exchange", "Transcript", "FORMAT", "now_iso"]
+__all__ = ["Exchange", "Transcript", "TranscriptError", "FORMAT", "now_iso"]
+
+
+class TranscriptError(ValueError):
+    """A transcript file that cannot be replayed (not JSON, not UTF-8, or not the transcript format)."""
 
 
 def now_iso() -> str:
@@ -65,20 +69,45 @@ class Transcript:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Transcript":
-        if d.get("format") != FORMAT:
-            raise ValueError(f"not an rlingua transcript (format {d.get('format')!r}, expected {FORMAT!r})")
-        exchanges = [Exchange(**e) for e in d.get("exchanges", [])]
+        if not isinstance(d, dict) or d.get("format") != FORMAT:
+            found = d.get("format") if isinstance(d, dict) else type(d).__name__
+            raise TranscriptError(f"not an rlingua transcript (format {str(found)[:40]!r}, expected {FORMAT!r})")
+        raw = d.get("exchanges", [])
+        if not isinstance(raw, list) or not all(isinstance(e, dict) for e in raw):
+            raise TranscriptError("'exchanges' must be a list of objects")
+        exchanges = []
+        for i, e in enumerate(raw):
+            try:
+                ex = Exchange(**e)
+            except TypeError as err:
+                raise TranscriptError(f"exchange {i}: {err}") from None
+            messages_ok = isinstance(ex.messages, list) and all(
+                isinstance(m, dict) and isinstance(m.get("content", ""), str) for m in ex.messages)
+            if not (isinstance(ex.stage, str) and isinstance(ex.response, str) and messages_ok):
+                raise TranscriptError(f"exchange {i}: 'stage' and 'response' must be strings and 'messages' a list "
+                                      "of {role, content} objects")
+            exchanges.append(ex)
         fields = {k: v for k, v in d.items() if k not in ("format", "exchanges")}
-        return cls(exchanges=exchanges, **fields)
+        for key in ("task", "design"):
+            if not isinstance(fields.get(key), str):
+                raise TranscriptError(f"{key!r} must be a string")
+        try:
+            return cls(exchanges=exchanges, **fields)
+        except TypeError as err:
+            raise TranscriptError(str(err)) from None
 
     @classmethod
     def load(cls, path) -> "Transcript":
         path = Path(path)
         try:
-            data = json.loads(path.read_text())
+            data = json.loads(path.read_text(encoding="utf-8"))
         except json.JSONDecodeError as err:
-            raise ValueError(f"{path}: invalid JSON: {err}") from None
+            raise TranscriptError(f"{path}: invalid JSON: {err}") from None
+        except UnicodeDecodeError:
+            raise TranscriptError(f"{path}: not UTF-8 text") from None
+        except RecursionError:
+            raise TranscriptError(f"{path}: nested too deeply") from None
         try:
             return cls.from_dict(data)
         except (TypeError, ValueError) as err:
-            raise ValueError(f"{path}: {err}") from None
+            raise TranscriptError(f"{path}: {err}") from None

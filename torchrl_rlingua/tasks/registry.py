@@ -88,7 +88,7 @@ def get_task(name: str) -> TaskSpec:
         module, _, name = name.partition(":")
         try:
             importlib.import_module(module)
-        except ImportError as err:
+        except (ImportError, ValueError) as err:  # ValueError: an empty or relative module name
             raise UnknownTaskError(f"cannot import {module!r} to find task {name!r}: {err}") from None
     _load_builtins()
     index = _index()
