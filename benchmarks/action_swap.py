@@ -86,7 +86,7 @@ def swap_success(run: Path, groups: dict[str, list[int]] | None, rounds: int, ep
     actor, weights = record.load_actor(env)
     action_dim = env.action_spec.shape[-1]
     groups = groups or default_groups(action_dim)
-    controller = ControllerModule(load_task_controller(config.task, config.controller,
+    controller = ControllerModule(load_task_controller(config.task, config.controller, sha256=config.controller_sha256,
                                                        variant=config.controller_variant),
                                   env.observation_layout, env.action_layout, out_key="controller_action")
     policies = {"policy": ActionSwap(actor, controller, [])}

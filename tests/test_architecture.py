@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "torchrl_rlingua"
 
 #: Bottom to top. A component may import its own layer's peers only where listed in PEERS.
 LAYERS = [
-    {"layouts", "sandbox", "data", "averaging", "plotting"},
+    {"layouts", "sandbox", "data", "averaging", "plotting", "atomic_files"},
     {"tasks"},
     {"envs", "models", "objectives", "evaluation"},
     {"controllers"},

@@ -72,3 +72,43 @@ def test_synthesize_with_a_bad_replay_is_one_line(tmp_path, capsys):
     code = main(["synthesize", "PandaReach", "--replay", str(tmp_path / "replay"), "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and "UTF-8" in err
+
+
+def test_synthesize_replaces_a_symlink_in_out_instead_of_writing_through_it(tmp_path):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep me\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in ("round_0.py", "controller.py", "transcript.json", "summary.json"):
+        (out / name).symlink_to(victim)
+    assert main(["synthesize", "PandaReach", "--replay", "torchrl_rlingua/llm/dialogues", "--out", str(out),
+                 "--episodes", "2"]) == 0
+    assert victim.read_text() == "keep me\n"
+    for name in ("round_0.py", "controller.py", "transcript.json", "summary.json"):
+        assert not (out / name).is_symlink() and (out / name).stat().st_size > 0
+    assert not list(out.glob(".*.tmp"))
+
+
+REACH = ("def controller(gripper_position, target_position):\n"
+         "    return {scale} * (target_position - gripper_position)\n")
+
+
+def test_a_run_plays_only_the_controller_file_it_was_trained_with(tmp_path, capsys):
+    path, run = tmp_path / "reach.py", tmp_path / "run"
+    path.write_text(REACH.format(scale=10.0))
+    base = ["--task", "PandaReach", "--out", str(run), "--eval-episodes", "2", "--no-progress"]
+    assert main(["train", *base, "--controller", str(path), "--total-steps", "100", "--eval-interval", "100"]) == 0
+    recorded = json.loads((run / "config.json").read_text())["controller_sha256"]
+    assert len(recorded) == 64
+    assert main(["eval", str(run), "--episodes", "2"]) == 0
+    capsys.readouterr()
+
+    path.write_text(REACH.format(scale=-10.0))  # swapped for another program after training
+    assert main(["eval", str(run), "--episodes", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "not the file the run was trained with" in err and len(err.strip().splitlines()) == 1
+    assert main(["train", *base, "--resume", "--total-steps", "200"]) == 2
+    assert "not the file the run was trained with" in capsys.readouterr().err
+
+    path.write_text(REACH.format(scale=10.0))  # the same bytes again: accepted
+    assert main(["eval", str(run), "--episodes", "2"]) == 0

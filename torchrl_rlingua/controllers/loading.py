@@ -1,6 +1,7 @@
 """Find a task's controller: a shipped one by variant name, or a ``.py`` file compiled in the sandbox."""
 from __future__ import annotations
 
+import hashlib
 import importlib
 import re
 from pathlib import Path
@@ -11,7 +12,7 @@ from ..sandbox.errors import controller_error_summary
 from ..tasks import TaskSpec, did_you_mean, get_task, resolve_ref
 
 __all__ = ["UnknownVariantError", "ControllerFileError", "load_controller_file", "load_task_controller",
-           "read_controller_header", "read_controller_source"]
+           "read_controller_header", "read_controller_source", "controller_file_sha256"]
 
 
 class UnknownVariantError(ValueError):
@@ -23,9 +24,21 @@ class ControllerFileError(ValueError):
     (raises, runs past its time limit or allocates past its memory limit)."""
 
 
-def read_controller_source(path) -> str:
-    """The text of a controller file (UTF-8, a byte-order mark allowed, as Python reads source)."""
+def controller_file_sha256(path) -> str:
+    """The hex SHA-256 of a controller file's bytes (what a run records, so that it never plays another file)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def read_controller_source(path, *, sha256: Optional[str] = None) -> str:
+    """The text of a controller file (UTF-8, a byte-order mark allowed, as Python reads source).
+
+    ``sha256``: the hash the file must have (the one its run recorded); another file's bytes raise
+    :class:`ControllerFileError`. The text is decoded from the bytes that were hashed."""
     data = Path(path).read_bytes()
+    if sha256 is not None and hashlib.sha256(data).hexdigest() != sha256.lower():
+        raise ControllerFileError(f"{path} is not the file the run was trained with (its SHA-256 is "
+                                  f"{hashlib.sha256(data).hexdigest()[:12]}..., the run recorded {sha256[:12]}...): a run "
+                                  "only plays its own controller; restore that file, or train a new run with this one")
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
@@ -75,6 +88,7 @@ def load_controller_file(
     task: Optional[str] = None,
     inputs: Optional[Sequence[str]] = None,
     entry: str = "controller",
+    sha256: Optional[str] = None,
     **sandbox_kwargs,
 ) -> Callable:
     """Read ``path`` and return its ``entry`` function compiled by :func:`~torchrl_rlingua.sandbox.compile_controller`.
@@ -84,10 +98,11 @@ def load_controller_file(
     compiled without the input check. The task's code-template primitives (if it has any) are
     exposed by name. Nothing in the file runs outside the sandbox; refused code raises
     :class:`~torchrl_rlingua.sandbox.UnsafeCodeError`, and a module body that fails raises
-    :class:`ControllerFileError` with the sandbox's error as its cause.
+    :class:`ControllerFileError` with the sandbox's error as its cause. ``sha256``: the hash the file
+    must have (:func:`read_controller_source`).
     """
     path = Path(path)
-    source = read_controller_source(path)
+    source = read_controller_source(path, sha256=sha256)
     header = read_controller_header(source)
     task = task or header_task(source)
     spec = get_task(task) if task else None
@@ -108,14 +123,14 @@ def load_controller_file(
 
 
 def load_task_controller(task: str | TaskSpec, path: Optional[str] = None, *, variant: Optional[str] = None,
-                         **sandbox_kwargs) -> Callable:
-    """The controller to start from: the file at ``path`` (sandboxed), else the task's shipped ``variant``
-    (its default, the polished controller, when None)."""
+                         sha256: Optional[str] = None, **sandbox_kwargs) -> Callable:
+    """The controller to start from: the file at ``path`` (sandboxed; with ``sha256``, only if its bytes
+    hash to it), else the task's shipped ``variant`` (its default, the polished controller, when None)."""
     spec = task if isinstance(task, TaskSpec) else get_task(task)
     if path is not None:
         if variant is not None:
             raise ValueError("give a controller file or a variant name, not both")
-        return load_controller_file(path, task=spec.name, **sandbox_kwargs)
+        return load_controller_file(path, task=spec.name, sha256=sha256, **sandbox_kwargs)
     if not spec.controllers:
         raise ValueError(f"task {spec.name!r} ships no controller: pass a controller file")
     name = variant or next(iter(spec.controllers))

@@ -29,6 +29,7 @@ from .extract import NoCodeError, extract_code
 from .feedback import auto_feedback
 from .prompts import build_prompts, feedback_prompt, parse_phases, repair_prompt
 from ..sandbox import ControllerTimeoutError, SandboxResourceError, UnsafeCodeError, compile_controller
+from ..atomic_files import write_text_atomic
 from ..sandbox.errors import bounded_text
 from .tasks import PromptTask, load_task
 from .transcript import Exchange, Transcript, now_iso
@@ -250,7 +251,7 @@ def synthesize(
         echo(res.summary())
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
-            (out / f"round_{k}.py").write_text(controller_file_text(
+            write_text_atomic(out / f"round_{k}.py", controller_file_text(
                 spec, code, round_index=k, success_rate=res.success_rate, episodes=res.report.episodes,
                 responder=transcript.responder))
         save()
@@ -298,12 +299,12 @@ def synthesize(
     transcript.final_code, transcript.final_round = best.code, best.round_index
     save()
     if out is not None:
-        (out / "controller.py").write_text(controller_file_text(
+        write_text_atomic(out / "controller.py", controller_file_text(
             spec, best.code, round_index=best.round_index, success_rate=best.success_rate,
             episodes=best.report.episodes, responder=transcript.responder))
         summary = {"task": spec.name, "design": spec.design, "stopped_because": result.stopped_because,
                    "best_round": best.round_index, "rounds": [r.to_dict() for r in result.rounds],
                    "responder": transcript.responder, "client": client.describe()}
-        (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-        (out / "summary.txt").write_text(result.summary() + "\n")
+        write_text_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+        write_text_atomic(out / "summary.txt", result.summary() + "\n")
     return result

@@ -8,6 +8,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Optional
 
+from ..atomic_files import write_text_atomic
+
 FORMAT = "rlingua-transcript/1"
 
 __all__ = ["Exchange", "Transcript", "TranscriptError", "FORMAT", "now_iso"]
@@ -64,8 +66,7 @@ class Transcript:
     def save(self, path) -> Path:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_dict(), indent=2, ensure_ascii=False) + "\n")
-        return path
+        return write_text_atomic(path, json.dumps(self.to_dict(), indent=2, ensure_ascii=False) + "\n")
 
     @classmethod
     def from_dict(cls, d: dict) -> "Transcript":

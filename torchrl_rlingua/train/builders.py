@@ -77,7 +77,7 @@ def make_controller(cfg: TrainConfig, env) -> ControllerModule:
     broke and the line, without quoting the file.
     """
     try:
-        fn = load_task_controller(cfg.task, cfg.controller, variant=cfg.controller_variant)
+        fn = load_task_controller(cfg.task, cfg.controller, variant=cfg.controller_variant, sha256=cfg.controller_sha256)
     except FileNotFoundError:
         raise ConfigError(f"--controller: no such file {cfg.controller}") from None
     except UnsafeCodeError as err:

@@ -10,6 +10,7 @@ import argparse
 import ast
 import dataclasses
 import inspect
+import re
 import typing
 from dataclasses import dataclass, field
 from typing import Literal, Optional
@@ -40,6 +41,8 @@ class TrainConfig:
     """A controller .py file (e.g. from ``rlingua synthesize``), compiled in the sandbox; default: the task's shipped controller."""
     controller_variant: Optional[str] = None
     """A shipped controller by variant name (``rlingua tasks`` lists them); default: the polished one."""
+    controller_sha256: Optional[str] = None
+    """The SHA-256 the ``controller`` file must have; a new run records its file's own, so a resume or ``rlingua eval`` refuses a file changed since (default: that)."""
 
     # -- RLingua -----------------------------------------------------------------------------------
     p_llm: float = 0.25
@@ -389,4 +392,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
                           f"the goal, so a relabelled transition is not one of the residual task")
     if cfg.controller is not None and cfg.controller_variant is not None:
         raise ConfigError("--controller and --controller-variant both name a controller: give one")
+    if cfg.controller_sha256 is not None:
+        if cfg.controller is None:
+            raise ConfigError("--controller-sha256 needs --controller: it pins a controller file")
+        if not re.fullmatch(r"[0-9a-fA-F]{64}", cfg.controller_sha256):
+            raise ConfigError(f"--controller-sha256 must be 64 hex digits, got {cfg.controller_sha256[:80]!r}")
     return cfg

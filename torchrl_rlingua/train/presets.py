@@ -150,6 +150,11 @@ def resolve(overrides: dict) -> ResolvedConfig:
 
     values.update(overrides)
     values["task"] = task if ":" in task else spec.name  # "module:Task" keeps its module for resumes
+    if values.get("controller") and not values.get("controller_sha256") and Path(values["controller"]).is_file():
+        # Recorded in config.json: a resume or an eval of this run then refuses a file changed since.
+        from ..controllers.loading import controller_file_sha256
+
+        values["controller_sha256"] = controller_file_sha256(values["controller"])
     config = validate(TrainConfig(**values))
     return ResolvedConfig(config=config, preset=preset, sources=sources, overrides=dict(overrides))
 

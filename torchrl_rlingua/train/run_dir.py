@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Optional
 
+from ..atomic_files import write_text_atomic
 from .config import UNSAVED_BEFORE, ConfigError, TrainConfig, field_type, replay_capacity
 
 
@@ -99,7 +100,7 @@ class RunDir:
         return json.loads((self.path / "progress.json").read_text())
 
     def write_progress(self, progress: dict) -> None:
-        (self.path / "progress.json").write_text(json.dumps(progress))
+        write_text_atomic(self.path / "progress.json", json.dumps(progress))
 
     def write_eval_csv(self, evals: list[dict]) -> Path:
         keys = ["step", "success", "return", "wall_time", "p"]
@@ -113,7 +114,7 @@ class RunDir:
         return path
 
     def write_summary(self, summary: dict) -> None:
-        (self.path / "summary.json").write_text(json.dumps(summary, indent=2))
+        write_text_atomic(self.path / "summary.json", json.dumps(summary, indent=2))
 
 
 # Flags of the train script before TrainConfig, as their config.json holds them.
