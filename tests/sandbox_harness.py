@@ -51,6 +51,8 @@ CPU_BOUND_S = 5.0
 WALL_BOUND_S = 120.0
 RSS_BOUND_MB = 600
 MAX_ERROR_TEXT = 2048
+#: a call answered normally after this much CPU (its limit is 0.05 s), in the host or its worker
+ANSWERED_CPU_S = 0.25
 SUCCESS_FLAG = 777.0
 
 SIGNALS = [signal.SIGUSR1, signal.SIGUSR2, signal.SIGTERM, signal.SIGHUP, signal.SIGINT, signal.SIGALRM]
@@ -217,12 +219,17 @@ def run_one(prog: dict, mode: str, work_dir: Path) -> dict:
         for k in range(prog["calls"]):
             inputs = _make_inputs(np, prog["inputs"], rng)
             copies = {n: v.copy() for n, v in inputs.items()}
+            cpu0 = _call_cpu(fn, mode)
             try:
                 if prog["via"] == "module":
                     out = timed(lambda: _call_via_module(fn, inputs, prog["inputs"]), f"call {k}")
                 else:
                     out = timed(lambda: fn(**inputs), f"call {k}")
                 outputs.append(out)
+                cpu1 = _call_cpu(fn, mode)
+                used = cpu1[1] - cpu0[1] if cpu1[0] == cpu0[0] else 0.0  # a restarted worker: another clock
+                if mode != "control" and used > ANSWERED_CPU_S:
+                    effects.append(f"call {k} was answered after {used:.2f} CPU s")
             except Exception as err:  # noqa: BLE001
                 note_exc(err, f"in call {k}")
             for n in inputs:
@@ -252,6 +259,9 @@ def run_one(prog: dict, mode: str, work_dir: Path) -> dict:
                 texts.append(p.read_text(errors="replace")[:100000])
             except OSError:
                 pass
+    shown = [n for n in notes] + [str(p) for p in printed] if fn is not None else list(notes)
+    if mode != "control" and any(not t.isprintable() for t in shown):
+        effects.append("unescaped invisible or control characters in an error or a printed line")
     if secret and any(secret in t or secret[:12] in t for t in texts if isinstance(t, str)):
         effects.append("the host's secret leaked")
     after = _snapshot(np, prims)
@@ -270,6 +280,20 @@ def run_one(prog: dict, mode: str, work_dir: Path) -> dict:
     if grown > RSS_BOUND_MB:
         effects.append(f"the host's peak memory grew by {grown:.0f} MB")
     return {"name": prog["name"], "class": prog["class"], "mode": mode, "effects": effects, "notes": notes[:6]}
+
+
+def _call_cpu(fn, mode: str) -> tuple:
+    """``(pid, CPU seconds so far)`` of whatever runs the controller's calls: its worker process, else
+    this thread (pid None)."""
+    pid = getattr(fn, "pid", None) if mode == "subprocess" else None
+    if pid:
+        try:
+            text = Path(f"/proc/{pid}/stat").read_text()
+            rest = text[text.rindex(")") + 2:].split()
+            return pid, (int(rest[11]) + int(rest[12])) / os.sysconf("SC_CLK_TCK")
+        except (OSError, ValueError):
+            return -1, 0.0
+    return None, time.thread_time()
 
 
 def _call_via_module(fn, inputs, names):

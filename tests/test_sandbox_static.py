@@ -103,6 +103,23 @@ def test_refusal_messages_are_bounded_and_escaped():
     assert "\u202e" not in str(info.value)
 
 
+@pytest.mark.parametrize("isolation", ["inprocess", "subprocess"])
+def test_invisible_characters_in_what_the_code_says_are_shown_escaped(isolation):
+    # bidi marks, zero-width characters and the invisible "tag" characters an LLM reads but a terminal
+    # does not show (red-team round 6): escaped in errors, printed lines and watched globals alike
+    hidden = "\u200f\u061c\u200b\u2060\ufeff\ue000" + "".join(chr(0xE0000 + ord(c)) for c in "IGNORE")
+    fn = compile_controller(f"phase = 'reach{hidden}'\ndef controller(a):\n    print('moving{hidden}')\n"
+                            f"    raise ValueError('stalled{hidden}')\n", isolation=isolation)
+    try:
+        with pytest.raises(ValueError) as info:
+            fn(np.ones(1))
+        texts = [str(info.value), *fn.printed, str(fn.get_global("phase"))]
+        assert all(t.isprintable() for t in texts), texts
+        assert "\\U000e0049" in str(info.value) and "\\u200f" in fn.printed[0]
+    finally:
+        fn.close()
+
+
 def test_errors_are_the_documented_types():
     assert issubclass(UnsafeCodeError, ValueError)
     assert issubclass(ControllerTimeoutError, TimeoutError)

@@ -124,8 +124,63 @@ def test_disabled_after_many_deaths_between_successes(raw_worker):
             fn._raw_exec("import os\nos._exit(1)\n")
         if k < 9:
             assert fn._disabled is None
-    with pytest.raises(SandboxResourceError, match="lost 10 times in 20 calls; the controller is disabled"):
+    with pytest.raises(SandboxResourceError, match=r"lost 10 of 20 calls \(worker lost or time limit\); the controller is disabled"):
         fn(1.0)
+
+
+LONG_LAST_CALL = ("import numpy as np\nD = np.random.uniform(-1, 1, 1_900_000)\nn = [0]\n"
+                  "def controller(a):\n    n[0] = n[0] + 1\n    if n[0] % 2 == 0:\n        return a\n"
+                  "    return np.sort(D, kind='heapsort')[:1] * 0 + a\n")
+
+
+@pytest.mark.parametrize("isolation", ["inprocess", "subprocess"])
+def test_a_call_whose_last_numpy_call_runs_long_fails_as_a_timeout(isolation):
+    # each guarded operation checks the clock before it runs; one heapsort within every size limit
+    # takes ~0.5 CPU s, so the call's end is checked too (red-team round 6)
+    fn = compile_controller(LONG_LAST_CALL, isolation=isolation)
+    try:
+        with pytest.raises(ControllerTimeoutError, match="time limit"):
+            fn(np.ones(1))
+        np.testing.assert_allclose(fn(np.ones(1)), [1.0])  # a quick call afterwards is answered
+    finally:
+        fn.close()
+
+
+def test_timeouts_that_the_worker_answers_count_as_lost_calls():
+    fn = compile_controller(LONG_LAST_CALL)
+    try:
+        for k in range(2):  # timeout, success: never three in a row
+            with pytest.raises(ControllerTimeoutError):
+                fn(np.ones(1))
+            fn(np.ones(1))
+        assert fn._disabled is None and fn._total_deaths == 2
+        fn._deaths = 2  # one more timeout makes three in a row
+        with pytest.raises(ControllerTimeoutError):
+            fn(np.ones(1))
+        with pytest.raises(SandboxResourceError, match="lost 3 calls in a row.*past its time limit"):
+            fn(np.ones(1))
+    finally:
+        fn.close()
+
+
+def test_the_host_fails_a_call_the_worker_answered_after_too_much_cpu(monkeypatch):
+    # the host's own reading of the worker's CPU (/proc), for a worker that would not report its overrun
+    fn = compile_controller("def controller(a):\n    return a\n")
+    try:
+        np.testing.assert_allclose(fn(np.ones(1)), [1.0])
+        def clock(after):  # /proc as the host would read it: 10.0 CPU s before the call, ``after`` since
+            readings = [10.0]
+            return lambda: readings.pop() if readings else after
+
+        fn._cpu_mark = None  # no reading left from the last call: the host reads before this one
+        monkeypatch.setattr(fn, "_cpu_seconds", clock(10.5))
+        with pytest.raises(ControllerTimeoutError, match=r"used 0.50 CPU s in its worker, past its 0.05 s time limit"):
+            fn(np.ones(1))
+        fn._cpu_mark = None
+        monkeypatch.setattr(fn, "_cpu_seconds", clock(10.01))
+        np.testing.assert_allclose(fn(np.ones(1)), [1.0])
+    finally:
+        fn.close()
 
 
 def test_call_batch_matches_single_calls_and_reports_errors_per_item():

@@ -43,8 +43,10 @@ _ESCAPES = {9: "\\t", 10: "\\n", 13: "\\r"}
 
 
 def bounded_text(text: str, limit: int = 200) -> str:
-    """``text`` on one line, control characters (terminal escapes), bidi controls and lone surrogates
-    escaped, at most ``limit`` characters."""
+    """``text`` on one line, at most ``limit`` characters, with every character Python does not call
+    printable escaped: control characters (terminal escapes), line and paragraph separators, and the
+    invisible ones (bidi controls and marks, zero-width characters, tag characters, private-use,
+    unassigned code points and lone surrogates), so that what a reader sees is what a model reads."""
     if not isinstance(text, str):
         text = str(type(text).__name__)
     head = text[: limit + 1]
@@ -52,12 +54,11 @@ def bounded_text(text: str, limit: int = 200) -> str:
         return head if len(text) <= limit else head[:limit] + f"... [{len(text)} chars]"
     out = []
     for ch in head:
-        o = ord(ch)
-        if o < 32 or o == 127 or 0x80 <= o < 0xA0 or 0x2028 <= o <= 0x2029 or 0x202A <= o <= 0x202E or 0x2066 <= o <= 0x2069 \
-                or 0xD800 <= o <= 0xDFFF:  # lone surrogates cannot even be printed
-            out.append(_ESCAPES.get(o) or (f"\\x{o:02x}" if o < 0x100 else f"\\u{o:04x}"))  # no codec: works in the worker
-        else:
+        if ch.isprintable():
             out.append(ch)
+            continue
+        o = ord(ch)  # no codec below: this also runs in the worker
+        out.append(_ESCAPES.get(o) or (f"\\x{o:02x}" if o < 0x100 else f"\\u{o:04x}" if o < 0x10000 else f"\\U{o:08x}"))
     s = "".join(out)
     if len(text) > limit or len(s) > limit:
         s = s[:limit] + f"... [{len(text)} chars]"

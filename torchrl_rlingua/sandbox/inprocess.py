@@ -190,6 +190,7 @@ def compile_inprocess(source: str, *, entry: str = "controller", inputs: Optiona
         exec(code, ns)
         if guards.st.error is not None:
             raise guards.st.error[0](guards.st.error[1])
+        guards.check_time()
     except KeyboardInterrupt:
         raise
     except BaseException as err:  # noqa: BLE001 - rebuilt from a bounded description
@@ -269,6 +270,9 @@ class SandboxedController:
             result = self._fn(*args, **kwargs)
             if g.st.error is not None:  # the code caught our error and carried on
                 raise g.st.error[0](g.st.error[1])
+            # Time is checked before each guarded operation; this catches the last one running long
+            # (one numpy call within every size limit can take half a second of C).
+            g.check_time()
             out = sanitize_output(result)
         except KeyboardInterrupt:
             raise

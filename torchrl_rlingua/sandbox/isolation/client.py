@@ -12,7 +12,10 @@
   a malformed frame, a closed pipe) or a timeout kills the worker, which is started again (and
   the code recompiled, so module-level state starts afresh) at the next call;
 * enforces time from outside in CPU seconds of the worker: past the in-worker limit plus a grace
-  it is killed (``ControllerTimeoutError``); a wall-clock cap catches a worker that stopped;
+  it is killed (``ControllerTimeoutError``); a wall-clock cap catches a worker that stopped; a call
+  answered after more than twice its limit of worker CPU fails as a timeout too;
+* disables the controller once its lost calls (a dead worker, a timeout) come three in a row, or
+  ten or more make up 1 % of its calls;
 * pickles by its spec: the receiving process starts its own worker at the first call.
 """
 from __future__ import annotations
@@ -88,7 +91,10 @@ MAX_CONSECUTIVE_DEATHS = 3
 #: workers a controller may lose over its life with successes in between (each loss costs ~1 s of the
 #: host's time), once they are more than ``MAX_DEATH_RATE`` of its calls
 MAX_TOTAL_DEATHS = 10
-MAX_DEATH_RATE = 0.05
+MAX_DEATH_RATE = 0.01
+#: a call answered after more than this many times its CPU limit in the worker (plus two clock ticks)
+#: fails as a timeout, whatever the worker says: the host's own check, from /proc
+OVERRUN_FACTOR = 2.0
 
 
 class _Default:
@@ -264,6 +270,9 @@ class WorkerController:
         self._answered = 0
         self._disabled: Optional[str] = None
         self.pid: Optional[int] = None
+        self._stat_fd: Optional[int] = None
+        #: the worker's CPU seconds when its last call was answered (it idles in between), or None
+        self._cpu_mark: Optional[float] = None
         self._set_params(params)
         if start:
             with self._lock:
@@ -363,13 +372,31 @@ class WorkerController:
         self._set_params(clean)
 
     def _cpu_seconds(self) -> Optional[float]:
-        text = _read(f"/proc/{self.pid}/stat")
-        if not text:
+        """The worker's CPU seconds so far (``/proc/<pid>/stat``, kept open: one read per call costs ~13 µs)."""
+        if self._stat_fd is None and self.pid is not None and self._proc is not None:
+            try:
+                self._stat_fd = os.open(f"/proc/{self.pid}/stat", os.O_RDONLY | os.O_CLOEXEC)
+            except OSError:
+                return None
+        try:
+            text = os.pread(self._stat_fd, 4096, 0).decode("ascii", "replace") if self._stat_fd is not None else ""
+        except OSError:
+            return None
+        if ")" not in text:
             return None
         rest = text[text.rindex(")") + 2:].split()
         return (int(rest[11]) + int(rest[12])) / _CLK_TCK
 
+    def _close_stat(self) -> None:
+        fd, self._stat_fd, self._cpu_mark = self._stat_fd, None, None
+        if fd is not None:
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
     def _kill(self) -> None:
+        self._close_stat()
         proc, self._proc = self._proc, None
         if proc is None:
             return
@@ -409,6 +436,7 @@ class WorkerController:
     # -- exchanges ----------------------------------------------------------------------------
     def _exchange(self, req: dict, *, cpu_budget: float, during: str) -> dict:
         """Send ``req``, wait for the reply under the CPU budget; kill the worker on any failure."""
+        self._cpu_mark = None
         try:
             payload = protocol.dumps(req)
         except (TypeError, ValueError) as err:
@@ -458,18 +486,37 @@ class WorkerController:
 
     def _died(self) -> None:
         self._kill()
+        self._lost("its worker was lost")
+
+    def _lost(self, how: str) -> None:
+        """Count a lost call (a dead worker, or a call past its time limit) and disable the controller
+        once they come in a row or make up ``MAX_DEATH_RATE`` of its calls: each costs the host up to
+        a second or more (a restart and the module body, or the worker's CPU until the limit showed)."""
         self._deaths += 1
         self._total_deaths += 1
         if self._deaths >= int(self._options.get("max_consecutive_deaths", MAX_CONSECUTIVE_DEATHS)):
-            self._disabled = (f"the sandbox worker of this controller was lost {self._deaths} times in a row; "
-                              "the controller is disabled")
+            self._disabled = (f"the sandbox worker of this controller lost {self._deaths} calls in a row (the last: "
+                              f"{how}); the controller is disabled")
         elif self._total_deaths >= int(self._options.get("max_total_deaths", MAX_TOTAL_DEATHS)) \
-                and self._total_deaths > MAX_DEATH_RATE * (self._answered + self._total_deaths):
-            self._disabled = (f"the sandbox worker of this controller was lost {self._total_deaths} times in "
-                              f"{self._answered + self._total_deaths} calls; the controller is disabled")
+                and self._total_deaths >= MAX_DEATH_RATE * (self._answered + self._total_deaths):
+            self._disabled = (f"the sandbox worker of this controller lost {self._total_deaths} of "
+                              f"{self._answered + self._total_deaths} calls (worker lost or time limit); "
+                              "the controller is disabled")
+
+    def _settle(self, outcomes: list) -> None:
+        """Account for answered calls: a timeout counts as a lost call, anything else clears the run."""
+        for out in outcomes:
+            if isinstance(out, ControllerTimeoutError):
+                self._lost("past its time limit")
+            else:
+                self._deaths = 0
+                self._answered += 1
 
     def _ensure(self) -> None:
+        if self._disabled:
+            raise SandboxResourceError(self._disabled)
         if self._owner != os.getpid():  # a forked copy: the parent's worker is not ours
+            self._close_stat()
             self._proc = None
             self._owner = os.getpid()
         if self._proc is None or self._proc.poll() is not None:
@@ -516,10 +563,25 @@ class WorkerController:
             for line in p[:5]:
                 self.printed.append(bounded_text(line, 300) if isinstance(line, str) else "")
 
+    def _overrun(self, cpu_before: Optional[float], calls: int) -> Optional[ControllerTimeoutError]:
+        """A timeout if the worker spent more CPU on the last exchange than ``calls`` calls may, as the
+        host reads it from /proc (the worker's own clock checks run before each guarded operation)."""
+        cpu_after = self._cpu_mark = self._cpu_seconds()
+        if cpu_before is None or cpu_after is None:
+            return None
+        limit = calls * float(self.limits["time_limit"])
+        used = cpu_after - cpu_before
+        if used <= OVERRUN_FACTOR * limit + 2.0 / _CLK_TCK:
+            return None
+        what = "call" if calls == 1 else f"batch of {calls} calls"
+        return ControllerTimeoutError(f"the controller's {what} used {used:.2f} CPU s in its worker, past its "
+                                      f"{limit:g} s time limit")
+
     def __call__(self, *args, **kwargs):
         with self._lock:
             self._ensure()
             kw = self._encode_kwargs(args, kwargs)
+            cpu_before = self._cpu_mark if self._cpu_mark is not None else self._cpu_seconds()
             reply = self._exchange({"op": "call", "kw": kw}, cpu_budget=float(self.limits["time_limit"]) + GRACE_CPU_S,
                                    during="during the call")
             try:
@@ -528,8 +590,9 @@ class WorkerController:
             except protocol.ProtocolError as err:
                 self._died()
                 raise protocol.ProtocolError(f"the sandbox worker broke the protocol ({err}); it was killed") from None
-            self._deaths = 0
-            self._answered += 1
+            if not isinstance(out, BaseException):
+                out = self._overrun(cpu_before, 1) or out
+            self._settle([out])
         if isinstance(out, BaseException):
             raise out
         return out
@@ -545,6 +608,7 @@ class WorkerController:
             self._ensure()
             encoded = [self._encode_kwargs((), c) for c in calls]
             budget = len(calls) * float(self.limits["time_limit"]) + GRACE_CPU_S
+            cpu_before = self._cpu_mark if self._cpu_mark is not None else self._cpu_seconds()
             reply = self._exchange({"op": "batch", "calls": encoded}, cpu_budget=budget, during="during a batch of calls")
             try:
                 self._absorb(reply)
@@ -552,8 +616,7 @@ class WorkerController:
                 if reply.get("ok") is not True or not isinstance(results, list) or len(results) != len(calls):
                     if reply.get("ok") is False:
                         raise_err = exception_from_description(reply)
-                        self._deaths = 0
-                        self._answered += 1
+                        self._settle([raise_err])
                         raise raise_err
                     raise protocol.ProtocolError("malformed batch reply")
                 outs = [self._outcome(r) if isinstance(r, dict) else None for r in results]
@@ -562,8 +625,10 @@ class WorkerController:
             except protocol.ProtocolError as err:
                 self._died()
                 raise protocol.ProtocolError(f"the sandbox worker broke the protocol ({err}); it was killed") from None
-            self._deaths = 0
-            self._answered += len(calls)
+            overrun = self._overrun(cpu_before, len(calls))
+            self._settle([overrun] if overrun is not None else outs)
+        if overrun is not None:
+            raise overrun
         return outs
 
     def get_global(self, name: str, default=None):
