@@ -103,6 +103,12 @@ def test_refusal_messages_are_bounded_and_escaped():
     assert "\u202e" not in str(info.value)
 
 
+def test_code_too_deep_for_the_parser_is_refused_with_its_reason():
+    with pytest.raises(UnsafeCodeError) as info:
+        check_source("def controller(a):\n    return " + "-" * 25_000 + "a\n")
+    assert "cannot parse: " in str(info.value) and not str(info.value).rstrip().endswith("cannot parse:")
+
+
 @pytest.mark.parametrize("isolation", ["inprocess", "subprocess"])
 def test_invisible_characters_in_what_the_code_says_are_shown_escaped(isolation):
     # bidi marks, zero-width characters and the invisible "tag" characters an LLM reads but a terminal

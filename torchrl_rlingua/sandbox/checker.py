@@ -332,7 +332,9 @@ def check_source(
         line = err.text or (lines[err.lineno - 1] if err.lineno and err.lineno <= len(lines) else "")
         raise UnsafeCodeError([Violation("syntax", f"invalid Python: {err.msg}", err.lineno, err.offset, line)]) from None
     except (ValueError, RecursionError, MemoryError) as err:
-        raise UnsafeCodeError([Violation("syntax", f"cannot parse: {err}")]) from None
+        # CPython's parser raises these bare (an empty MemoryError for deep nesting): name the cause
+        reason = str(err) or "the parser ran out of memory (brackets or expressions nested too deeply)"
+        raise UnsafeCodeError([Violation("syntax", f"cannot parse: {reason}")]) from None
     n_nodes = sum(1 for _ in ast.walk(tree))
     if n_nodes > lim["max_ast_nodes"]:
         raise UnsafeCodeError([Violation("too-large", f"code has {n_nodes} syntax nodes (limit {lim['max_ast_nodes']})")])
