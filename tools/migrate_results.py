@@ -49,7 +49,7 @@ METHOD_ORDER = ("rlingua", "td3", "controller")
 IGNORED = ("out", "resume", "stop_after", "stop_at", "progress", "threads", "sample_ahead", "eval_target")
 #: A field the old config.json does not have: the option did not exist yet, and this value is the old
 #: script's behaviour (its networks were always SB3's 400-300, its logs always CSV, ...).
-ABSENT_MEANS = {"method": "rlingua", "controller_variant": None, "p_min": 0.0, "warmup_steps": 0,
+ABSENT_MEANS = {"method": "rlingua", "controller_variant": None, "controller_sha256": None, "p_min": 0.0, "warmup_steps": 0,
                 "mix_episodes": False, "lambda_label": 0.0, "critic_uses_controller_data": False, "q_filter": False, "q_filter_below": 0.0,
                 "normalize_q": False, "action_weights": None, "q_target_range": None, "obs_norm": False, "hidden": [400, 300],
                 "actor_hidden": None, "precision": "fp32", "eval_average": None, "logger": "csv",
