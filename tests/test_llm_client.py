@@ -9,8 +9,8 @@ import pytest
 
 pytest.importorskip("openai")
 
-from torchrl_rlingua.llm.clients import (LLMAuthError, LLMConnectionError, LLMModelNotFoundError, OpenAIChatClient,
-                                         RecordingClient)
+from torchrl_rlingua.llm.clients import (LLMAuthError, LLMConnectionError, LLMModelNotFoundError, LLMResponseError,
+                                         OpenAIChatClient, RecordingClient)
 from torchrl_rlingua.llm.transcript import Transcript
 
 OK = {"id": "c1", "object": "chat.completion", "created": 0, "model": "tiny",
@@ -30,9 +30,13 @@ class FakeServer:
                 pass
 
             def _send(self, status, body):
-                data = json.dumps(body).encode()
+                if callable(body):  # the handler writes the answer itself (dripping it, say)
+                    return body(self)
+                data = body if isinstance(body, bytes) else json.dumps(body).encode()
                 self.send_response(status)
                 self.send_header("Content-Type", "application/json")
+                if status in (301, 302, 307, 308):
+                    self.send_header("Location", f"http://127.0.0.1:9/v1{self.path}")
                 self.send_header("Content-Length", str(len(data)))
                 self.end_headers()
                 self.wfile.write(data)
@@ -143,3 +147,79 @@ def test_configuration_from_environment(monkeypatch):
     monkeypatch.delenv("OPENAI_BASE_URL")
     with pytest.raises(LLMAuthError, match="OPENAI_API_KEY"):
         OpenAIChatClient()
+
+
+# -- a hostile or broken endpoint (red-team round 7) ------------------------------------------
+
+
+def drip(handler):
+    """Valid headers, then one byte of the body every 0.2 s, for ever (each read is within the timeout)."""
+    handler.send_response(200)
+    handler.send_header("Content-Type", "application/json")
+    handler.send_header("Content-Length", "100000000")
+    handler.end_headers()
+    try:
+        while True:
+            handler.wfile.write(b" ")
+            handler.wfile.flush()
+            time.sleep(0.2)
+    except OSError:
+        pass
+
+
+def test_a_dripping_endpoint_is_cut_off_at_the_timeout_in_all():
+    with FakeServer([(200, drip, 0)]) as srv:
+        c, _ = client(srv.url, timeout=1.0, max_retries=0)
+        t0 = time.monotonic()
+        with pytest.raises(LLMConnectionError, match="no complete answer within 1 s"):
+            c.complete(MSGS, task="T", stage="s")
+        assert time.monotonic() - t0 < 8.0  # without the deadline: until the server stops
+
+
+def test_an_oversized_answer_is_refused_without_reading_it_all():
+    big = json.dumps({**OK, "choices": [{"index": 0, "message": {"role": "assistant", "content": "x" * 3_000_000},
+                                         "finish_reason": "stop"}]}).encode()
+    with FakeServer([(200, big, 0)]) as srv:
+        c, _ = client(srv.url, max_retries=0)
+        with pytest.raises(LLMResponseError, match="more than 1000000 bytes"):
+            c.complete(MSGS, task="T", stage="s")
+
+
+@pytest.mark.parametrize("body", [b'{"choices": [', b"[" * 100_000, b'{"choices": {"0": 1}}', b'{"choices": [1]}',
+                                  b'{"choices": [{"message": "hi"}]}', b'{"choices": [{"message": {"content": 7}}]}',
+                                  b'{"choices": "abc"}', b"<html>busy</html>"],
+                         ids=["truncated", "deep", "dict", "int-choice", "str-message", "int-content", "str-choices", "html"])
+def test_a_malformed_answer_is_one_error_naming_the_problem(body):
+    with FakeServer([(200, body, 0)]) as srv:
+        c, _ = client(srv.url, max_retries=0)
+        with pytest.raises(LLMResponseError) as info:
+            c.complete(MSGS, task="T", stage="s")
+    text = str(info.value)
+    assert "T/s" in text and len(text.splitlines()) == 1 and ("not a JSON" in text or "no text content" in text)
+
+
+def test_content_parts_and_a_broken_usage_are_read_as_text():
+    body = {**OK, "usage": "lots", "choices": [{"index": 0, "message": {"role": "assistant", "content": [
+        {"type": "text", "text": "def controller"}, {"type": "image_url"}, {"type": "text", "text": "(a): ..."}]}}]}
+    with FakeServer([(200, body, 0)]) as srv:
+        out = client(srv.url)[0].complete(MSGS, task="T", stage="s")
+    assert out.text == "def controller(a): ..." and out.usage is None
+
+
+def test_server_text_in_errors_is_escaped_and_bounded():
+    evil = "\x1b]0;PWNED\x07\x1b[31mred\u202e" + "m" * 100_000
+    for script, kind in (([err(400, evil)], LLMResponseError), ([err(500, evil)] * 2, LLMConnectionError)):
+        with FakeServer(script) as srv:
+            c, _ = client(srv.url, max_retries=len(script) - 1)
+            with pytest.raises(kind) as info:
+                c.complete(MSGS, task="T", stage="s")
+        text = str(info.value)
+        assert text.isprintable() and len(text) < 2000, text[:200]
+
+
+def test_a_redirect_is_not_followed():
+    with FakeServer([err(307, "moved")]) as srv:
+        c, _ = client(srv.url, max_retries=0)
+        with pytest.raises(LLMResponseError, match=r"redirect \(HTTP 307\) to http://127.0.0.1:9/v1"):
+            c.complete(MSGS, task="T", stage="s")
+    assert len(srv.requests) == 1

@@ -112,3 +112,20 @@ def test_a_run_plays_only_the_controller_file_it_was_trained_with(tmp_path, caps
 
     path.write_text(REACH.format(scale=10.0))  # the same bytes again: accepted
     assert main(["eval", str(run), "--episodes", "2"]) == 0
+
+
+@pytest.mark.parametrize("reply", ["```python\n" + "\n" * 80_000 + "```", "```\n" * 100_000, "-\n" * 500_000,
+                                   "def controller(a):\n    return a\n" + "x = [\n" * 20_000,
+                                   "Phase 1: move\n" * 200_000],
+                         ids=["blank-lines-in-a-fence", "many-fences", "punctuation-lines", "unclosed-brackets", "phases"])
+def test_a_long_hostile_reply_is_read_in_linear_time(reply):
+    # red-team round 7: \s in the line-start patterns matched newlines (80 000 blank lines: 12 CPU s per
+    # pattern), one phase number repeated rebuilt its text each time, trimming parsed a long reply 200 times
+    start = time.process_time()
+    try:
+        extract_code(reply)
+    except NoCodeError:
+        pass
+    phases = parse_phases(reply)
+    assert time.process_time() - start < 3.0
+    assert all(len(t) <= 400 for t in phases.values()) and len(phases) <= 32

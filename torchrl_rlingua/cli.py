@@ -269,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--repairs", type=whole(0), default=2, help="repair requests per stage when a reply has no usable code")
     s.add_argument("--temperature", type=number(0.0), default=0.2)
     s.add_argument("--max-tokens", type=whole(1), default=2048)
-    s.add_argument("--timeout", type=number(0.0, strict=True), default=120.0, help="seconds per LLM request")
+    s.add_argument("--timeout", type=number(0.0, strict=True), default=120.0, help="seconds per LLM request, in all (an endpoint that drips its answer is cut off)")
     s.add_argument("--retries", type=whole(0), default=4, help="retries of transient LLM errors")
     s.add_argument("--llm-seed", type=int, default=None, help="sampling seed sent to the endpoint (if it supports one)")
     s.add_argument("--api-key-env", metavar="VAR", help="read the API key from this environment variable "

@@ -12,14 +12,17 @@ code that calls a client directly.
 """
 from __future__ import annotations
 
+import json
 import os
 import random
+import threading
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Optional, Sequence, Union
 
+from ..sandbox.errors import bounded_text
 from .transcript import Exchange, Transcript, now_iso
 
 __all__ = [
@@ -46,6 +49,10 @@ class LLMConnectionError(LLMError):
 
 class LLMResponseError(LLMError):
     """The endpoint answered, but not with a usable chat completion."""
+
+
+#: bytes of a chat-completion answer read at most (a 2 048-token reply is ~10 KB of JSON)
+MAX_REPLY_BYTES = 1_000_000
 
 
 class ReplayMissError(LLMError):
@@ -94,7 +101,8 @@ class OpenAIChatClient(LLMClient):
             OpenAI's own API).
         api_key: default ``$OPENAI_API_KEY``; local servers that ignore keys get a placeholder.
         temperature, max_tokens, seed, extra_params: request parameters (recorded in transcripts).
-        timeout: seconds per request.
+        timeout: seconds per request, in all (an endpoint that drips its answer is cut off there).
+        max_reply_bytes: the most bytes of an answer read; a longer one is an error.
         max_retries: retries of transient failures (connection errors, timeouts, HTTP 408/409/429/5xx)
             with exponential backoff from ``backoff_s`` (capped at ``max_backoff_s``, with jitter).
             Authentication failures and unknown models are not retried.
@@ -113,6 +121,7 @@ class OpenAIChatClient(LLMClient):
         max_retries: int = 4,
         backoff_s: float = 1.0,
         max_backoff_s: float = 30.0,
+        max_reply_bytes: int = MAX_REPLY_BYTES,
         extra_params: Optional[dict] = None,
         sleep: Callable[[float], None] = time.sleep,
     ):
@@ -130,6 +139,7 @@ class OpenAIChatClient(LLMClient):
             if self.base_url is None:
                 raise LLMAuthError("no API key: set OPENAI_API_KEY (or pass --llm URL for a local server)")
             key = "not-needed"  # local OpenAI-compatible servers usually ignore the key
+        self._key = key
         self.params = {"temperature": float(temperature), "max_tokens": int(max_tokens)}
         if seed is not None:
             self.params["seed"] = int(seed)
@@ -137,15 +147,22 @@ class OpenAIChatClient(LLMClient):
         self.timeout = float(timeout)
         self.max_retries = int(max_retries)
         self.backoff_s, self.max_backoff_s = float(backoff_s), float(max_backoff_s)
+        self.max_reply_bytes = int(max_reply_bytes)
         self._sleep = sleep
-        self._client = openai.OpenAI(api_key=key, base_url=self.base_url, timeout=self.timeout, max_retries=0)
+        self._client = self._new_client()
+
+    def _new_client(self):
+        # No redirects: the prompts go to the URL the user gave, or nowhere (a redirect is an error naming its target).
+        return self._openai.OpenAI(api_key=self._key, base_url=self.base_url, timeout=self.timeout, max_retries=0,
+                                   http_client=self._openai.DefaultHttpxClient(follow_redirects=False,
+                                                                               timeout=self.timeout))
 
     def describe(self) -> str:
-        return f"{self.model} at {self.base_url or 'api.openai.com'}"
+        return bounded_text(f"{self.model} at {self.base_url or 'api.openai.com'}", 200)
 
     def _available_models(self) -> Optional[list]:
         try:
-            return sorted(m.id for m in self._client.models.list())
+            return sorted(bounded_text(str(m.id), 80) for m in self._within_deadline(lambda: list(self._client.models.list())))
         except Exception:  # noqa: BLE001 - only used to improve an error message
             return None
 
@@ -154,45 +171,109 @@ class OpenAIChatClient(LLMClient):
         where = self.base_url or "the OpenAI API"
         if models is not None and self.model not in models:
             shown = ", ".join(models[:20]) + (" ..." if len(models) > 20 else "")
-            return LLMModelNotFoundError(f"model {self.model!r} is not served at {where}; available: {shown or 'none'}")
-        return LLMModelNotFoundError(
-            f"{where} answered 404 for model {self.model!r} ({err}); check the model name and that the URL ends in /v1"
-        )
+            return LLMModelNotFoundError(bounded_text(f"model {self.model!r} is not served at {where}; available: "
+                                                      f"{shown or 'none'}", 1000))
+        return LLMModelNotFoundError(bounded_text(
+            f"{where} answered 404 for model {self.model!r} ({err}); check the model name and that the URL ends in /v1", 600))
+
+    def _within_deadline(self, request: Callable):
+        """``request()`` in a thread, given ``timeout`` seconds in all: the HTTP client's own timeout is per
+        read, so an endpoint that drips a byte at a time would hold the caller for ever. A request past
+        the deadline is abandoned (its connections closed, a new client for the next one)."""
+        box: dict = {}
+
+        def run():
+            try:
+                box["r"] = request()
+            except BaseException as err:  # noqa: BLE001 - handed to the caller
+                box["e"] = err
+
+        worker = threading.Thread(target=run, name="rlingua-llm-request", daemon=True)
+        worker.start()
+        worker.join(self.timeout)
+        if worker.is_alive():
+            stale, self._client = self._client, self._new_client()
+            threading.Thread(target=stale.close, daemon=True).start()
+            raise RequestTimeout(f"no complete answer within {self.timeout:g} s")
+        if "e" in box:
+            raise box["e"]
+        return box["r"]
+
+    def _request(self, messages: list) -> bytes:
+        """The response body of one chat-completions request, read up to ``max_reply_bytes``."""
+        create = self._client.chat.completions.with_streaming_response.create
+        with create(model=self.model, messages=messages, **self.params) as response:
+            chunks, size = [], 0
+            for chunk in response.iter_bytes():
+                size += len(chunk)
+                if size > self.max_reply_bytes:
+                    raise LLMResponseError(f"{self.describe()} answered with more than {self.max_reply_bytes} bytes "
+                                           f"(limit max_reply_bytes; the request asked for {self.params['max_tokens']} tokens)")
+                chunks.append(chunk)
+        return b"".join(chunks)
+
+    def _completion(self, body: bytes, task: str, stage: str) -> tuple:
+        """``(text, model, usage)`` of a chat-completion body, or :class:`LLMResponseError` saying what is wrong."""
+        where = f"{self.describe()} for {task}/{stage}"
+        try:
+            data = json.loads(body)
+        except (ValueError, RecursionError):
+            raise LLMResponseError(f"{where}: the answer is not a JSON chat completion") from None
+        choices = data.get("choices") if isinstance(data, dict) else None
+        first = choices[0] if isinstance(choices, list) and choices else None
+        message = first.get("message") if isinstance(first, dict) else None
+        content = message.get("content") if isinstance(message, dict) else None
+        if isinstance(content, list):  # content parts: keep the text ones
+            parts = [p.get("text") for p in content if isinstance(p, dict) and p.get("type") == "text"]
+            content = "".join(p for p in parts if isinstance(p, str)) if parts else None
+        if not isinstance(content, str):
+            found = "no choices" if first is None else "no message" if message is None else \
+                f"content of type {type(content).__name__}"
+            raise LLMResponseError(f"{where}: the answer has no text content ({found})")
+        model = data.get("model")
+        model = bounded_text(model, 120) if isinstance(model, str) and model else self.model
+        usage = data.get("usage")
+        usage = {bounded_text(str(k), 40): v for k, v in list(usage.items())[:16]
+                 if isinstance(v, (int, float)) and not isinstance(v, bool)} if isinstance(usage, dict) else None
+        return content, model, usage
 
     def complete(self, messages: Sequence[dict], *, task: str, stage: str) -> Completion:
         oa = self._openai
-        transient = (oa.APIConnectionError, oa.APITimeoutError, oa.RateLimitError, oa.InternalServerError)
+        transient = (oa.APIConnectionError, oa.APITimeoutError, oa.RateLimitError, oa.InternalServerError,
+                     RequestTimeout)
         last: Optional[BaseException] = None
         for attempt in range(self.max_retries + 1):
             t0 = time.monotonic()
             try:
-                resp = self._client.chat.completions.create(model=self.model, messages=list(messages), **self.params)
+                body = self._within_deadline(lambda: self._request(list(messages)))
             except oa.AuthenticationError as err:
-                raise LLMAuthError(f"{self.describe()} rejected the API key (HTTP 401): {err}") from None
+                raise LLMAuthError(f"{self.describe()} rejected the API key (HTTP 401): {_said(err)}") from None
             except oa.PermissionDeniedError as err:
-                raise LLMAuthError(f"{self.describe()}: permission denied (HTTP 403): {err}") from None
+                raise LLMAuthError(f"{self.describe()}: permission denied (HTTP 403): {_said(err)}") from None
             except oa.NotFoundError as err:
-                raise self._model_error(err) from None
+                raise self._model_error(_said(err)) from None
             except oa.BadRequestError as err:
                 text = str(err).lower()
                 if "model" in text and ("not found" in text or "does not exist" in text or "unknown" in text):
-                    raise self._model_error(err) from None
-                raise LLMResponseError(f"{self.describe()} refused the request for {task}/{stage} (HTTP 400): {err}") from None
+                    raise self._model_error(_said(err)) from None
+                raise LLMResponseError(f"{self.describe()} refused the request for {task}/{stage} (HTTP 400): "
+                                       f"{_said(err)}") from None
             except transient as err:
                 last = err
             except oa.APIStatusError as err:
-                if getattr(err, "status_code", 0) in (408, 409):
+                status = getattr(err, "status_code", 0)
+                if status in (408, 409):
                     last = err
+                elif 300 <= status < 400:
+                    target = bounded_text(str(err.response.headers.get("location", "?")), 200)
+                    raise LLMResponseError(f"{self.describe()} answered with a redirect (HTTP {status}) to {target}; "
+                                           "requests are not redirected: pass the final URL as --llm") from None
                 else:
-                    raise LLMResponseError(f"{self.describe()} failed for {task}/{stage}: {err}") from None
+                    raise LLMResponseError(f"{self.describe()} failed for {task}/{stage}: {_said(err)}") from None
             else:
                 latency = time.monotonic() - t0
-                choices = getattr(resp, "choices", None) or []
-                text = choices[0].message.content if choices and choices[0].message else None
-                if text is None:
-                    raise LLMResponseError(f"{self.describe()} returned no message content for {task}/{stage}")
-                usage = resp.usage.model_dump() if getattr(resp, "usage", None) is not None else None
-                return Completion(text=text, model=getattr(resp, "model", None) or self.model, params=dict(self.params),
+                text, model, usage = self._completion(body, task, stage)
+                return Completion(text=text, model=model, params=dict(self.params),
                                   responder=f"model {self.model} via {self.base_url or 'api.openai.com'}",
                                   latency_s=round(latency, 3), usage=usage)
             if attempt < self.max_retries:
@@ -200,8 +281,17 @@ class OpenAIChatClient(LLMClient):
                 self._sleep(delay)
         raise LLMConnectionError(
             f"{self.describe()} kept failing for {task}/{stage} after {self.max_retries + 1} attempts: "
-            f"{type(last).__name__}: {last}"
+            f"{type(last).__name__}: {_said(last)}"
         )
+
+
+class RequestTimeout(LLMError):
+    """A request that gave no complete answer within the client's timeout (retried like a timeout)."""
+
+
+def _said(err) -> str:
+    """What an endpoint's error says, on one line, escaped and bounded (a server chooses this text)."""
+    return bounded_text(str(err), 300)
 
 
 # ------------------------------------------------------------------------------------------

@@ -51,21 +51,27 @@ def _parses(code: str) -> bool:
 
 
 def _defines(code: str, entry: str) -> bool:
-    return re.search(rf"^\s*def\s+{re.escape(entry)}\s*\(", code, re.MULTILINE) is not None
+    # [ \t], not \s: \s also matches newlines, so every line start of a run of blank lines would scan to its end
+    return re.search(rf"^[ \t]*def[ \t]+{re.escape(entry)}[ \t]*\(", code, re.MULTILINE) is not None
 
 
 _MAX_TRIMS = 200
+#: characters parsed at most while trimming one candidate (a few parses of a long reply, 200 of a short one)
+_TRIM_PARSE_BUDGET = 2_000_000
 
 
 def _trim_to_parse(lines: list) -> Optional[str]:
     """Drop trailing lines until what is left parses (prose after an unfenced function). Each failed parse
     jumps back to the line the error names, and there are at most ``_MAX_TRIMS`` tries: dropping one
     line at a time would parse a long reply once per line."""
-    end = len(lines)
+    end, budget = len(lines), _TRIM_PARSE_BUDGET
     for _ in range(_MAX_TRIMS):
         if end <= 0:
             return None
         code = "\n".join(lines[:end]).rstrip()
+        budget -= len(code)
+        if budget < 0:
+            return None
         try:
             if code:
                 ast.parse(code)
@@ -153,7 +159,7 @@ def extract_code(reply: str, entry: str = "controller") -> str:
     if code and _defines(code, entry):
         return code.strip("\n") + "\n"
     if blocks:
-        names = sorted(set(re.findall(r"^\s*def\s+([A-Za-z_]\w*)", "\n".join(b for _, b in blocks), re.MULTILINE)))
+        names = sorted(set(re.findall(r"^[ \t]*def[ \t]+([A-Za-z_]\w*)", "\n".join(b for _, b in blocks), re.MULTILINE)))
         found = f"functions {names}" if names else "no function definitions"
         raise NoCodeError(f"the reply's code blocks define {found}, but no function named {entry!r}")
     raise NoCodeError(f"the reply contains no Python code (no fenced block and no 'def {entry}(')")

@@ -135,14 +135,23 @@ def repair_prompt(problem: str, entry: str = "controller") -> str:
     )
 
 
-_PHASE_RE = re.compile(r"^\W*phase\s*(\d{1,4})\s*[:.)-]\s*(.+?)\s*$", re.IGNORECASE | re.MULTILINE)
+# Within one line only ([^\w\n], [ \t]): \W and \s also match newlines, which made a reply of blank
+# or punctuation lines quadratic; the text may start on the next line.
+_PHASE_RE = re.compile(r"^[^\w\n]*phase[ \t]*(\d{1,4})[ \t]*[:.)-][ \t]*\n?[ \t]*(.+?)[ \t]*$", re.IGNORECASE | re.MULTILINE)
+
+
+#: phases kept from a stage-1 answer, and characters per phase (the feedback quotes them back)
+MAX_PHASES, MAX_PHASE_CHARS = 32, 400
 
 
 def parse_phases(answer: str) -> dict:
     """``{phase number: "move above the object; be open"}`` from a filled-in stage-1 template."""
-    phases: dict = {}
+    parts: dict = {}
     for num, text in _PHASE_RE.findall(answer if isinstance(answer, str) else ""):
-        text = re.sub(r"^the gripper should\s+", "", text.strip().rstrip("."), flags=re.IGNORECASE)
         n = int(num)
-        phases[n] = f"{phases[n]}; {text}" if n in phases else text
-    return phases
+        if n not in parts and len(parts) >= MAX_PHASES:
+            continue
+        text = re.sub(r"^the gripper should\s+", "", text.strip().rstrip("."), flags=re.IGNORECASE)
+        parts.setdefault(n, []).append(text[:MAX_PHASE_CHARS])
+    # joined once (appending to a growing string per repeated number was quadratic), each phase bounded
+    return {n: "; ".join(texts)[:MAX_PHASE_CHARS] for n, texts in parts.items()}
