@@ -236,6 +236,29 @@ def test_a_resumed_run_continues_the_eval_rounds(tmp_path, monkeypatch):
     assert len(set(seeds)) == 6
 
 
+def test_a_rerun_with_the_same_seed_repeats_every_eval_and_weight(tmp_path):
+    """One thread, same code and seed: the same run twice (what a rerun after a lost checkpoint relies on)."""
+    from torchrl_rlingua.train import load_run
+
+    args = ["--total-steps", "300", "--eval-interval", "100", "--eval-episodes", "2", "--learning-starts", "50",
+            "--batch-size", "32", "--no-progress", "--seed", "5", "--threads", "1"]
+    for name in "ab":
+        load_script().main(args + ["--out", str(tmp_path / name)])
+
+    def evals(name):
+        return [{k: v for k, v in e.items() if k != "wall_time"}
+                for e in json.loads((tmp_path / name / "progress.json").read_text())["evals"]]
+
+    assert evals("a") == evals("b") and len(evals("a")) == 4
+    weights = [load_run(tmp_path / name).load_actor()[0].state_dict() for name in "ab"]
+    assert weights[0].keys() == weights[1].keys()
+    for key in weights[0]:
+        assert torch.equal(weights[0][key], weights[1][key]), key
+    other = tmp_path / "other-seed"
+    load_script().main([a if a != "5" else "6" for a in args] + ["--out", str(other)])
+    assert not all(torch.equal(load_run(other).load_actor()[0].state_dict()[k], weights[0][k]) for k in weights[0])
+
+
 def test_hidden_sizes_reach_the_networks_and_the_diagnostics(tmp_path):
     from torchrl_rlingua.train import load_run
     from torchrl_rlingua.train.builders import make_networks
