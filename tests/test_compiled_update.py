@@ -88,11 +88,12 @@ def saved_dtypes(compiled, td) -> set:
 @pytest.mark.parametrize("options", [
     dict(critic_uses_controller_data=True, lambda_label=0.5, normalize_q=True, action_weights=[1.0, 2.0, 0.5]),
     dict(q_filter=True, lambda_im=2.0, lambda_label=1.5, imitate_successes=True, q_target_range=(-0.5, 0.0)),
-], ids=["controller-data-labels-normalised", "q-filter-labels-successes-bounded-targets"])
+    dict(lambda_label=2.0, label_failures=True),
+], ids=["controller-data-labels-normalised", "q-filter-labels-successes-bounded-targets", "labels-on-failures"])
 def test_same_losses_and_gradients_with_every_loss_option(env, options):
     loss = make_loss(env, **options)
     compiled = CompiledTD3Update(loss, warmup=0, **FAST)
-    td = transitions(64, relabel=True, labels=True)
+    td = transitions(64, relabel=True, labels=True, solved=True)
     td["controller"] = transitions(64, relabel=True, solved=True, seed=1)
     assert_same(loss, loss, compiled, td, seed=0)
     del td["controller"]  # early training: no controller data yet

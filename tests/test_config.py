@@ -127,6 +127,7 @@ def test_a_preset_file_of_ones_own(tmp_path):
     (["--async-collection", "--backend", "process", "--collectors", "2"], "got --backend process --collectors 2"),
     (["--q-target-range", "1", "0"], "--q-target-range must be two values LO HI with LO < HI, got [1.0, 0.0]"),
     (["--q-target-range", "0"], "--q-target-range must be two values LO HI with LO < HI, got [0.0]"),
+    (["--label-failures"], "--label-failures needs --lambda-label > 0"),
 ])
 def test_bad_settings_are_one_line_errors_naming_the_flag(flags, message, tmp_path, capsys):
     assert cli_main(["train", *flags, "--out", str(tmp_path / "run")]) == 2

@@ -1,4 +1,4 @@
-"""The evidence-driven schedules (--schedule trust, --q-filter-below) and success-filtered imitation (--imitate-successes)."""
+"""The evidence-driven schedules (--schedule trust, --q-filter-below) and outcome-filtered imitation (--imitate-successes, --label-failures)."""
 import json
 
 import pytest
@@ -111,6 +111,50 @@ def test_imitating_successes_leaves_failed_episodes_out_of_the_imitation_term():
     torch.testing.assert_close(plain.imitation_loss(td), per_row.mean())
     _, meta = filtered.actor_loss(td)  # the fused path agrees
     torch.testing.assert_close(meta["loss_imitation"], per_row[:8].mean())
+
+
+def test_labels_on_failures_leave_the_policys_solved_episodes_to_the_critic():
+    from conftest import make_loss, transitions
+
+    from torchrl_rlingua.envs import make_panda_env
+
+    env = make_panda_env("PandaReach", seed=0)
+    rl = transitions(64, labels=True, solved=True)
+    only_failures = make_loss(env, lambda_label=1.0, label_failures=True)
+    every_label = make_loss(env, lambda_label=1.0)
+    with torch.no_grad():
+        pred = only_failures.actor_network(rl.select("observation", "desired_goal").clone())["action"]
+    per_row = (pred - rl["controller_action"]).pow(2).sum(-1)
+    ok = rl["controller_ok"].squeeze(-1)
+    failed = ~rl["episode_success"].squeeze(-1)
+    assert 0 < int((ok & failed).sum()) < int(ok.sum())
+    torch.testing.assert_close(only_failures.label_loss(rl), per_row[ok & failed].mean())
+    torch.testing.assert_close(every_label.label_loss(rl), per_row[ok].mean())
+    rl["episode_success"] = torch.ones(64, 1, dtype=torch.bool)  # every episode solved: no label left
+    assert float(only_failures.label_loss(rl).detach()) == 0.0
+    del rl["episode_success"]
+    with pytest.raises(KeyError, match="label_failures needs"):
+        only_failures.label_loss(rl)
+
+
+def test_rlingua_train_with_labels_on_failures_records_each_steps_episode_outcome(tmp_path):
+    from torchrl.checkpoint import Checkpoint
+
+    from torchrl_rlingua.train import builders as B
+    from torchrl_rlingua.train import resolve, train
+    from torchrl_rlingua.train.run_dir import load_run
+
+    train(resolve({"total_steps": 300, "eval_interval": 300, "eval_episodes": 3, "learning_starts": 50,
+                   "batch_size": 16, "hidden": [32, 32], "out": str(tmp_path), "progress": False,
+                   "lambda_label": 1.0, "label_failures": True}))
+    run = load_run(tmp_path)
+    assert run.config.label_failures
+    env = B.make_env(run.config, seed=0)
+    buffers = B.make_replay_buffers(run.config, env, capacity=run.replay_capacity)
+    Checkpoint(rl_buffer=buffers.rl_buffer).load(tmp_path / "checkpoint", components=["rl_buffer"])
+    rows = buffers.rl_buffer[:]
+    solved, traj = rows["episode_success"].squeeze(-1), rows[("collector", "traj_ids")]
+    assert len(rows) > 0 and all(solved[traj == t].unique().numel() == 1 for t in traj.unique())
 
 
 def test_rlingua_train_with_the_trust_schedule_and_success_filtering(tmp_path):

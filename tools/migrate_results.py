@@ -56,7 +56,7 @@ ABSENT_MEANS = {"method": "rlingua", "controller_variant": None, "controller_sha
                 "checkpoint_interval": 10_000, "imitate_successes": False, "schedule": "fixed",
                 "trust_margin": 0.1, "trust_step": 1.0, "trust_floor": 0.0, "competence_episodes": 200, "device": "cpu", "buffers_on_device": False, "backend": "direct", "collectors": 1, "async_collection": False,
                 "ray_address": None, "compile": False, "num_envs": 1, "vector_env": "serial",
-                "residual_scale": 0.0, "residual_penalty": 0.0, "actor_learning_starts": 0}
+                "residual_scale": 0.0, "residual_penalty": 0.0, "actor_learning_starts": 0, "label_failures": False}
 #: Old config.json keys and the field each is today.
 OLD_KEYS = {"no_controller": ("method", lambda v: "td3" if v else "rlingua"),
             "no_progress": ("progress", lambda v: not v)}

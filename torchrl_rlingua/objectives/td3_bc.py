@@ -84,6 +84,10 @@ class TD3BCLoss(TD3Loss):
             (``tensor_keys.episode_success`` on the controller batch, written by the collector's
             router with ``outcome_key``): an imperfect controller's failures (a cube knocked off the
             table) are left to the critic instead of being copied. Not in the paper.
+        label_failures: apply the labels only to the policy's steps of episodes that were *not* solved
+            (``tensor_keys.episode_success`` on the RL batch, as for ``imitate_successes``): where the
+            policy's episodes already succeed its own actions are left to the critic, so the labels
+            fade as the policy gets better and return wherever it fails again. Not in the paper.
         q_target_range: ``(low, high)``: clamp the critics' TD(0) targets to it (see
             :class:`BoundedTD0Estimator`), e.g. ``(0, 1)`` where the only reward is 1 at the success
             that ends the episode, ``(-1 / (1 - gamma), 0)`` for rewards of -1 per step until
@@ -118,7 +122,7 @@ class TD3BCLoss(TD3Loss):
     def __init__(self, actor_network, qvalue_network, *, action_spec=None, lambda_im: float = 1.0,
                  critic_uses_controller_data: bool = False, q_filter: bool = False, lambda_label: float = 0.0,
                  normalize_q: bool = False, action_weights=None, imitate_successes: bool = False,
-                 q_target_range=None, lambda_residual: float = 0.0, loss_function: str = "l2", **td3_kwargs):
+                 label_failures: bool = False, q_target_range=None, lambda_residual: float = 0.0, loss_function: str = "l2", **td3_kwargs):
         if q_target_range is not None:
             low, high = (float(v) for v in q_target_range)
             if not low < high:
@@ -139,6 +143,7 @@ class TD3BCLoss(TD3Loss):
         self.q_filter = q_filter
         self.normalize_q = normalize_q
         self.imitate_successes = imitate_successes
+        self.label_failures = label_failures
 
     def make_value_estimator(self, value_type=None, **hyperparams):
         out = super().make_value_estimator(value_type, **hyperparams)
@@ -183,13 +188,25 @@ class TD3BCLoss(TD3Loss):
 
     def _successful(self, batch: TensorDictBase) -> torch.Tensor | None:
         """``bool[N]``: the rows of solved episodes when ``imitate_successes``, else None (all rows)."""
-        if not self.imitate_successes:
-            return None
+        return self._solved(batch, "imitate_successes", "controller") if self.imitate_successes else None
+
+    def _solved(self, batch: TensorDictBase, option: str, which: str) -> torch.Tensor:
         solved = batch.get(self.tensor_keys.episode_success, None)
         if solved is None:
-            raise KeyError(f"imitate_successes needs {self.tensor_keys.episode_success!r} on the controller batch: "
+            raise KeyError(f"{option} needs {self.tensor_keys.episode_success!r} on the {which} batch: "
                            f"build the collector with outcome_key=('next', 'success')")
         return solved.reshape(batch.shape[0]).bool()
+
+    def label_mask(self, rl_batch: TensorDictBase) -> torch.Tensor:
+        """``bool[B]``: the RL rows the labels apply to: labelled, on their original goal, and (with
+        ``label_failures``) of an episode that was not solved."""
+        mask = rl_batch.get(self.tensor_keys.controller_label_ok).reshape(rl_batch.shape[0]).bool()
+        original = original_goal_mask(rl_batch, self.tensor_keys.relabelled)
+        if original is not None:
+            mask = mask & original
+        if self.label_failures:
+            mask = mask & ~self._solved(rl_batch, "label_failures", "RL")
+        return mask
 
     def label_loss(self, rl_batch: TensorDictBase, actions: torch.Tensor | None = None) -> torch.Tensor:
         """``lambda_label · mean ‖π(s) − label(s)‖²`` over the labelled RL rows (0 without labels).
@@ -203,10 +220,7 @@ class TD3BCLoss(TD3Loss):
             with self.actor_network_params.to_module(self.actor_network, preserve_module_state=False):
                 obs = rl_batch.select(*self.actor_network.in_keys, strict=False).clone(False)
                 actions = self.actor_network(obs).get(self.tensor_keys.action)
-        mask = rl_batch.get(self.tensor_keys.controller_label_ok).reshape(rl_batch.shape[0]).bool()
-        original = original_goal_mask(rl_batch, self.tensor_keys.relabelled)
-        if original is not None:
-            mask = mask & original
+        mask = self.label_mask(rl_batch)
         weight = times(self._prefers_demo(rl_batch, label, actions.detach()) if self.q_filter else None,
                        self.data_weight(rl_batch))
         return self.lambda_label * action_mse(actions, label, weight, mask=mask, dim_weights=self.action_weights)

@@ -238,7 +238,7 @@ def make_collector(cfg: TrainConfig, policy, controller: ControllerModule, selec
         total_frames=cfg.total_steps, llm_buffer=buffers.llm_buffer, rl_buffer=buffers.rl_buffer,
         goal_store=buffers.goal_store, label_key="controller_action" if rlingua_settings(cfg).lambda_label > 0 else None,
         per_episode=cfg.mix_episodes, exclude_keys=[k for key in BOOKKEEPING_KEYS for k in (key, ("next", key))],
-        outcome_key=("next", "success") if cfg.imitate_successes else None,
+        outcome_key=("next", "success") if cfg.imitate_successes or cfg.label_failures else None,
         outcome_at=get_task(cfg.task).success_at, competence=competence,
         **collector_backend(cfg),
     )
@@ -255,7 +255,8 @@ def make_loss(cfg: TrainConfig, actor, critic, env) -> tuple[TD3BCLoss, SoftUpda
                          critic_uses_controller_data=cfg.critic_uses_controller_data, q_filter=cfg.q_filter,
                          lambda_label=s.lambda_label, normalize_q=cfg.normalize_q, action_weights=cfg.action_weights,
                          q_target_range=cfg.q_target_range, lambda_residual=cfg.residual_penalty,
-                         imitate_successes=cfg.imitate_successes and cfg.uses_controller, deactivate_vmap=True)
+                         imitate_successes=cfg.imitate_successes and cfg.uses_controller,
+                         label_failures=cfg.label_failures and cfg.uses_controller, deactivate_vmap=True)
     except ValueError as err:
         raise ConfigError(f"--action-weights: {err}") from None
     loss.make_value_estimator(gamma=cfg.gamma)

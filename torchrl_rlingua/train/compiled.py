@@ -123,12 +123,12 @@ class CompiledTD3Update:
 
     Supported: everything the training CLI configures (``critic_uses_controller_data``,
     ``q_filter``, ``normalize_q``, ``lambda_label``, ``action_weights``, ``imitate_successes``,
-    ``q_target_range``, HER flags, row weights held by the data (``controller_weight``), bf16 autocast inside the networks, a shared
+    ``label_failures``, ``q_target_range``, HER flags, row weights held by the data (``controller_weight``), bf16 autocast inside the networks, a shared
     :class:`~torchrl_rlingua.models.InputNormalizer`). A batch the
     functions do not cover (prioritised-replay weights, a loss mask, ``steps_to_next_obs``) goes
     to the loss's own eager methods; ``fallbacks`` counts those calls. Read at every call: the
     parameters, ``lambda_im`` and ``lambda_label`` (as tensors: the ``trust`` schedule's changes,
-    down to 0, recompile nothing), ``critic_uses_controller_data``, ``imitate_successes``, gamma
+    down to 0, recompile nothing), ``critic_uses_controller_data``, ``imitate_successes``, ``label_failures``, gamma
     and the action bounds; read once, here: the keys,
     ``q_filter``, ``normalize_q``, ``q_target_range``, ``policy_noise``, ``noise_clip`` and ``loss_function``.
     ``state_action_value_actor`` holds the first critic's values only (as the loss's fused path).
@@ -245,10 +245,7 @@ class CompiledTD3Update:
         label = label_mask = None
         if rl_batch.get(keys.controller_label, None) is not None:  # even at lambda_label = 0: no recompiling
             label = rl_batch.get(keys.controller_label)
-            label_mask = rl_batch.get(keys.controller_label_ok).reshape(rl_batch.shape[0]).bool()
-            original = _original(rl_batch, keys.relabelled)
-            if original is not None:
-                label_mask = label_mask & original
+            label_mask = loss.label_mask(rl_batch)
         total, imitation_and_label, label_term, q1 = self._actor(
             _module_params(loss.actor_network_params), _module_params(loss.qvalue_network_params),
             tuple(rl_batch.get(k) for k in self._actor_in),

@@ -73,6 +73,8 @@ class TrainConfig:
     """Clamp the critics' TD targets to ``LO HI``, the returns the rewards allow (HER's clip_return): ``0 1`` on the RLBench-like tasks (reward 1 at the success that ends the episode); none: unbounded (the paper)."""
     imitate_successes: bool = False
     """Imitate only the controller's steps of episodes that were solved, leaving its failures to the critic (not in the paper)."""
+    label_failures: bool = False
+    """Apply the labels (``lambda_label``) only to the policy's steps of episodes that were not solved: they fade where the policy's episodes already succeed and come back where it fails again (not in the paper)."""
     schedule: Literal["fixed", "trust", "competence"] = "fixed"
     """``fixed``: the paper's blind decay of p and fixed imitation weights; ``trust``: scale p and the imitation weights down as the policy's eval success passes the controller's own (measured at the start; see ``torchrl_rlingua.train.trust``); ``competence``: per state, by the controller's chance of solving the episode from there, C(s), fitted before training on its own episodes: it acts with probability p·C(s) and its imitation and labels weigh C(s) (``torchrl_rlingua.controllers.competence``)."""
     competence_episodes: int = 200
@@ -198,7 +200,7 @@ class TrainConfig:
 #: Settings added after runs were saved, with the value that reproduces those runs: a run whose
 #: config.json predates one is read back (and resumed) as it ran.
 UNSAVED_BEFORE = {"sample_ahead": 1, "eval_target": False, "residual_scale": 0.0, "residual_penalty": 0.0,
-                  "actor_learning_starts": 0}
+                  "actor_learning_starts": 0, "label_failures": False}
 
 RUN_FIELDS = ("task", "preset", "seed", "out", "resume", "stop_after", "stop_at", "progress")
 
@@ -345,6 +347,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     _check(0 < cfg.trust_step <= 1, "trust_step", "in (0, 1]", cfg.trust_step)
     _check(0 <= cfg.trust_floor <= 1, "trust_floor", "in [0, 1]", cfg.trust_floor)
     _check(0 <= cfg.q_filter_below <= 1, "q_filter_below", "in [0, 1]", cfg.q_filter_below)
+    if cfg.label_failures and cfg.lambda_label == 0:
+        raise ConfigError(f"--label-failures needs --lambda-label > 0 (the labels it keeps to failed episodes), "
+                          f"got {cfg.lambda_label}")
     _check(cfg.utd > 0, "utd", "> 0", cfg.utd)
     _check(cfg.sample_ahead >= 1, "sample_ahead", ">= 1", cfg.sample_ahead)
     _check(all(h >= 1 for h in cfg.hidden) and len(cfg.hidden) > 0, "hidden", "positive layer sizes", cfg.hidden)
