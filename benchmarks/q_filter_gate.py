@@ -6,6 +6,9 @@ controller's action above the actor's own (``Q₁(s, a_ctrl) > Q₁(s, π(s))``)
 Prints the share over the labelled rows of R_RL (the controller's labels at the policy's states) and over
 R_LLM (the controller's own steps), each from ``--batches`` mixed batches of ``--batch-size``, as the
 loss samples them (HER-relabelled rows included). Works on any run with a controller, filtered or not.
+For a run whose buffers hold each step's episode outcome (``--label-failures``, ``--imitate-successes``)
+it also prints the share of the labelled rows whose episode was not solved: the labels
+``--label-failures`` keeps.
 """
 from __future__ import annotations
 
@@ -40,6 +43,7 @@ def main(argv=None) -> None:
         run.path / "checkpoint", components=["loss", "rl_buffer", "llm_buffer"])
     keys = loss.tensor_keys
     kept = {"labels": [0.0, 0], "controller steps": [0.0, 0]}
+    unsolved = [0, 0]
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         for _ in range(args.batches):
             rl, ctrl = loss._split(sample_mixed_batch(buffers.rl_buffer, buffers.llm_buffer, args.batch_size))
@@ -50,6 +54,10 @@ def main(argv=None) -> None:
                 gate = loss._prefers_demo(rl, rl.get(keys.controller_label), actions.get(keys.action))
                 kept["labels"][0] += float(gate[ok].sum())
                 kept["labels"][1] += int(ok.sum())
+                solved = rl.get(keys.episode_success, None)
+                if solved is not None:
+                    unsolved[0] += int((ok & ~solved.reshape(-1).bool()).sum())
+                    unsolved[1] += int(ok.sum())
             if ctrl is not None:
                 gate = loss._q_filter_weight(ctrl)
                 kept["controller steps"][0] += float(gate.sum())
@@ -58,6 +66,8 @@ def main(argv=None) -> None:
     for name, (n_kept, n) in kept.items():
         share = f"{n_kept / n:.3f}" if n else "–"
         print(f"{name}: the critic prefers the controller's action on {share} of {n} rows (checkpoint at step {step})")
+    if unsolved[1]:
+        print(f"labels: {unsolved[0] / unsolved[1]:.3f} of {unsolved[1]} labelled rows are of episodes that were not solved")
 
 
 if __name__ == "__main__":
