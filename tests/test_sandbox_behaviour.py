@@ -515,7 +515,16 @@ REFUSED_IN_ROUND_FOUR = {
     "sorting a dict's long string values": "big = 'y' * 16_000_000\n    pair = (big, big[:-1] + 'y')\n    "
                                            "y = sorted({i: pair[i % 2] for i in range(15_000)}.values())",
     "list.sort(key=None) of long strings": "big = 'y' * 16_000_000\n    z = [big, big[:-1] + 'y'] * 15_000\n    z.sort(key=None)",
+    "np.polyval of two million coefficients": "y = np.polyval(np.ones(2_000_000), x)",  # a Python loop per coefficient
 }
+
+
+@pytest.mark.parametrize("mode", ["inprocess", "subprocess"])
+def test_a_polynomial_of_a_controllers_size_evaluates_as_numpy_does(mode):
+    src = "import numpy as np\n\ndef controller(x):\n    return np.polyval([0.5, -1.0, 2.0, 0.25], x)\n"
+    fn = compile_controller(src, isolation=mode)
+    x = np.array([0.1, -0.3, 2.0])
+    np.testing.assert_allclose(fn(x), np.polyval([0.5, -1.0, 2.0, 0.25], x))
 
 
 @pytest.mark.parametrize("what", sorted(REFUSED_IN_ROUND_FOUR))

@@ -64,6 +64,7 @@ _WHERE_NEEDS_OUT = ("where= without out= leaves the unselected elements uninitia
 _INT_TYPES = (int, np.integer)
 _LINALG_FLOPS = 5e7               # largest n^3-style linear algebra call
 _MATMUL_FLOPS = 2e8
+_POLY_COEFFS = 10_000             # np.polyval loops over the coefficients in Python: 1-3 µs each, no clock read
 _CMP_WORK = 2e7                   # element comparisons one comparison of containers may cost
 _KEYS_VIEW, _VALUES_VIEW, _ITEMS_VIEW = type({}.keys()), type({}.values()), type({}.items())
 _DICT_VIEWS = (_KEYS_VIEW, _VALUES_VIEW, _ITEMS_VIEW)
@@ -1541,8 +1542,9 @@ class Guards:
         def est_polyval(args, kw):
             p = args[0] if args else kw.get("p")
             x = args[1] if len(args) > 1 else kw.get("x")
-            if int(np.size(p)) * int(np.size(x)) > _MATMUL_FLOPS:
-                fail(SandboxResourceError, "np.polyval of this size is too expensive")
+            if int(np.size(p)) > _POLY_COEFFS or int(np.size(p)) * int(np.size(x)) > _MATMUL_FLOPS:
+                fail(SandboxResourceError, f"np.polyval of this size is too expensive (at most {_POLY_COEFFS} "
+                                           f"coefficients and {_MATMUL_FLOPS:.0e} coefficient-element products)")
             charge(int(np.size(x)) * 8 * 2, "np.polyval")
 
         def est_join(args, kw):
