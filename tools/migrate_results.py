@@ -45,8 +45,9 @@ OLD_RUN = re.compile(r"^(rlingua|td3|controller)(.*)-s(\d+)$")
 METHOD_ORDER = ("rlingua", "td3", "controller")
 #: Not training settings: where and how an invocation ran (``sample_ahead``: how many updates' rows one
 #: buffer sample draws, the same distribution either way; the old runs drew one sample per update;
-#: ``eval_target``: one more weight set evaluated, which the old runs did not have).
-IGNORED = ("out", "resume", "stop_after", "stop_at", "progress", "threads", "sample_ahead", "eval_target")
+#: ``eval_target``: one more weight set evaluated, which the old runs did not have; ``keep_best``: a copy
+#: of the weights kept for hand-over, which changes nothing in training).
+IGNORED = ("out", "resume", "stop_after", "stop_at", "progress", "threads", "sample_ahead", "eval_target", "keep_best")
 #: A field the old config.json does not have: the option did not exist yet, and this value is the old
 #: script's behaviour (its networks were always SB3's 400-300, its logs always CSV, ...).
 ABSENT_MEANS = {"method": "rlingua", "controller_variant": None, "controller_sha256": None, "p_min": 0.0, "warmup_steps": 0,

@@ -12,11 +12,16 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
     The rename replaces whatever was at ``path`` (a symlink included) instead of writing into what it
     points to, so a link planted in an output folder cannot redirect the write elsewhere; a reader or a
     killed process never sees a partial file."""
+    return write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    """:func:`write_text_atomic` for bytes."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
         os.replace(tmp, path)
     except BaseException:
         try:

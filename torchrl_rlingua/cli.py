@@ -295,11 +295,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "'controller'; runs trained without one never do)")
     ev.add_argument("--video", metavar="FILE", help="write a video of a few episodes (.gif, or .mp4 with imageio)")
     ev.add_argument("--video-episodes", type=whole(1), default=3)
-    ev.add_argument("--weights", choices=("live", "target", "average"), help="actor of the video (default: the one the "
-                                                                             "run hands over: the average or the live "
-                                                                             "actor, whichever did better over its last "
-                                                                             "five evals) and of --against-controller "
-                                                                             "(default: every set)")
+    ev.add_argument("--weights", choices=("live", "target", "average", "best"),
+                    help="actor of the video (default: the one the run hands over, summary.json's deployed) and of "
+                         "--against-controller (default: every set)")
     ev.add_argument("--against-controller", type=whole(0), nargs="?", const=20, default=0, metavar="N",
                     help="also play N held-out episodes (default 20) and print, per action dimension, how far the "
                          "actor's actions are from the controller's at the states it visits (against_controller.json)")

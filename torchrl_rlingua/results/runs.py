@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Optional
 
 from ..train import load_run
+from ..train.run_dir import best_meta
 from ..train.evaluator import deployed_weights, success_of, weight_columns
 from .experiments import RUN_NAME, Experiment
 
@@ -65,14 +66,22 @@ class RunRecord:
         return bool(self.evals) and LIVE in self.evals[0] and self.evals[0][LIVE] not in ("", None)
 
     @property
+    def best(self) -> Optional[dict]:
+        """The weights the run kept as its best (``keep_best``): ``{"step", "weights", "score", "success"}``, else None."""
+        return None if self.method == "controller" else best_meta(self.path, self.summary)
+
+    @property
     def deployed(self) -> str:
-        """The weight set the run hands over: ``"average"``, ``"live"`` or ``"target"`` (:func:`~torchrl_rlingua.train.evaluator.deployed_weights`)."""
-        return deployed_weights(self.evals)
+        """The weight set the run hands over: ``"average"``, ``"live"``, ``"target"`` or ``"best"`` (:func:`~torchrl_rlingua.train.evaluator.deployed_weights`)."""
+        return deployed_weights(self.evals, best=self.best)
 
     def curve(self, column: Optional[str] = None) -> tuple[list[int], list[float]]:
-        """``(steps, success)`` of ``column`` (default: the deployed weights' curve, over the evals that played them)."""
+        """``(steps, success)`` of ``column`` (default: the deployed weights' curve, over the evals that played
+        them; for ``"best"``, the curve of the weight set it was copied from)."""
         if column is None:
             deployed = self.deployed
+            if deployed == "best":
+                deployed = self.best["weights"]
             evals = [e for e in self.evals if deployed in weight_columns(e)]
             return [int(float(e["step"])) for e in evals], [success_of(e, deployed) for e in evals]
         return [int(float(e["step"])) for e in self.evals], [float(e[column]) for e in self.evals]
@@ -184,6 +193,8 @@ def run_metrics(record: RunRecord) -> dict:
     """The per-run figures of summary.csv (controller_success is the report's to fill in)."""
     steps, values = record.curve()
     out = curve_metrics(steps, values)
+    if record.method != "controller" and record.deployed == "best":
+        out["final_success"] = float(record.best["success"])  # the handed-over weights' own eval
     out.update(budget=record.config.total_steps if record.config is not None else None,
                heldout_success=heldout_success(record), heldout_live_success=heldout_success(record, "live"),
                heldout_target_success=heldout_success(record, "target"),

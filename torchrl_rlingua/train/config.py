@@ -155,6 +155,8 @@ class TrainConfig:
     """Evaluate an exponential moving average of the actor's weights (this rate per actor update, e.g. 0.001) beside the live actor, on the same episodes; the run hands over whichever weight set did best over its last five evals (summary.json's ``deployed``)."""
     eval_target: bool = True
     """Also evaluate TD3's target actor (the Polyak average of the live weights that the critics' targets use) on the same episodes at every eval (eval.csv's ``success_target``); it is one of the weight sets the run may hand over. Costs one more eval round per eval."""
+    keep_best: bool = True
+    """Keep a copy of the weight set with the highest mean success over five evals ending at an eval (``<out>/best_actor.pt``) and hand it over instead of the final weights when that mean beats every final set's last five (summary.json's ``deployed`` = ``"best"``; ``rlingua eval`` plays it as ``best``): a repair of an imperfect controller that the imitation takes back later is not lost. Training evals only; changes nothing in training. Not with ``obs_norm`` (the statistics keep moving)."""
 
     # -- the run -----------------------------------------------------------------------------------
     out: Optional[str] = None
@@ -200,7 +202,8 @@ class TrainConfig:
 #: Settings added after runs were saved, with the value that reproduces those runs: a run whose
 #: config.json predates one is read back (and resumed) as it ran.
 UNSAVED_BEFORE = {"sample_ahead": 1, "eval_target": False, "residual_scale": 0.0, "residual_penalty": 0.0,
-                  "actor_learning_starts": 0, "label_failures": False}
+                  "actor_learning_starts": 0, "label_failures": False,
+                  "keep_best": False}
 
 RUN_FIELDS = ("task", "preset", "seed", "out", "resume", "stop_after", "stop_at", "progress")
 

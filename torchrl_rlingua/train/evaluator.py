@@ -46,10 +46,30 @@ def success_of(entry: dict, weights: str) -> float:
     return float(entry[columns[weights]])
 
 
-def deployed_weights(evals: list[dict], window: int = DEPLOY_WINDOW) -> str:
+def window_means(evals: list[dict], window: int = DEPLOY_WINDOW) -> dict[str, float]:
+    """``{weight set: mean success}`` over the last ``window`` evals that played the same weight sets
+    as the last one (fewer where the run has fewer; ``{}`` without evals)."""
+    if window < 1:
+        raise ValueError(f"window must be >= 1, got {window}")
+    if not evals:
+        return {}
+    names = weight_columns(evals[-1])
+    rows = [e for e in evals if weight_columns(e).keys() == names.keys()][-window:]
+    return {name: sum(float(e[column]) for e in rows) / len(rows) for name, column in names.items()}
+
+
+def best_of(means: dict[str, float]) -> str:
+    """The weight set with the highest mean (a tie goes to the earlier in :data:`WEIGHT_SETS`)."""
+    top = max(means.values())
+    return next(name for name in WEIGHT_SETS if name in means and means[name] > top - 1e-9)
+
+
+def deployed_weights(evals: list[dict], window: int = DEPLOY_WINDOW, best: Optional[dict] = None) -> str:
     """The weight set a run hands over: ``"average"``, ``"live"`` or ``"target"``, whichever has the
     highest mean success over the last ``window`` training evaluations that played all of them (a tie
-    goes to the earlier in :data:`WEIGHT_SETS`; ``"live"`` when the run evaluated only that).
+    goes to the earlier in :data:`WEIGHT_SETS`; ``"live"`` when the run evaluated only that); or
+    ``"best"``, the weights a :class:`~torchrl_rlingua.train.best_weights.BestWeights` kept at an
+    earlier eval, when their window's mean (``best["score"]``) beats every final set's.
 
     The slow average stops late collapses with good controllers, but where the live actor leaves an
     imperfect controller's solution the average lags at it (push_button with a controller 2.2 cm off:
@@ -61,18 +81,15 @@ def deployed_weights(evals: list[dict], window: int = DEPLOY_WINDOW) -> str:
     Args:
         evals: eval entries in step order (``progress.json``'s or ``eval.csv``'s rows; values may be
             strings): ``success`` and, where evaluated, ``success_online`` and ``success_target``.
+        best: ``{"step", "weights", "score", "success"}`` of the kept weights (summary.json's ``best``).
     """
-    if window < 1:
-        raise ValueError(f"window must be >= 1, got {window}")
-    if not evals:
+    means = window_means(evals, window)
+    if not means:
         return "live"
-    names = weight_columns(evals[-1])
-    rows = [e for e in evals if weight_columns(e).keys() == names.keys()][-window:]
-    if len(names) == 1:
-        return "live"
-    means = {name: sum(float(e[column]) for e in rows) / len(rows) for name, column in names.items()}
-    best = max(means.values())
-    return next(name for name in WEIGHT_SETS if name in means and means[name] > best - 1e-9)
+    final = best_of(means)
+    if best is not None and int(best["step"]) < int(float(evals[-1]["step"])) and float(best["score"]) > means[final] + 1e-9:
+        return "best"
+    return final
 
 
 class TrainingEvaluator:

@@ -19,6 +19,7 @@ from ..controllers.competence import CompetenceFit
 from ..evaluation import eval_round_seed
 from ..plotting import plot_learning_curve
 from . import builders as B
+from .best_weights import BestWeights
 from .config import ConfigError
 from .evaluator import COMPETENCE_ROUND, CONTROLLER_EVAL_ROUND, INITIAL_EVAL_ROUND, TrainingEvaluator, deployed_weights, success_of
 from .interrupt import StopRequest
@@ -121,6 +122,12 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
         trust.set_controller_success(progress["controller_success"])
         if "trust" in progress:
             trust.load_state_dict(progress["trust"])
+    best = BestWeights() if cfg.keep_best and nets.normalizer is None else None
+    if best is not None and "best" in progress and not best.load(run.path, progress["best"]):
+        tqdm.write(f"{run.path}: best_actor.pt does not hold the weights progress.json names: the best weights are kept anew from here")
+        del progress["best"]
+    weight_sets = {"live": lambda: loss.actor_network_params, "target": lambda: loss.target_actor_network_params,
+                   "average": lambda: average.average}
     bar = tqdm(total=cfg.total_steps, initial=frames, disable=not cfg.progress, unit="step")
 
     def evaluate(step: int) -> None:
@@ -131,10 +138,14 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
             entry["trust"] = trust.observe(entry["success"])
             progress["trust"] = trust.state_dict()
         progress["evals"].append(entry)
+        if best is not None and step > 0 and best.observe(progress["evals"], lambda name: weight_sets[name]().data):
+            progress["best"] = best.meta
         bar.set_postfix(p=f"{collector.p:.3f}", success=f"{entry['success']:.2f}")
 
     def save() -> None:
         B.save_checkpoint(checkpoint, run.checkpoint)
+        if best is not None:
+            best.save(run.path)
         progress["elapsed"] = time.time() - evaluator.started
         progress["updates"] = learner.updates
         run.write_progress(progress)
@@ -184,8 +195,9 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
 
     run.write_eval_csv(progress["evals"])
     plot_learning_curve(run.path / "eval.csv", run.path / "learning_curve.png", title=f"{cfg.task} ({cfg.method})")
-    deployed = deployed_weights(progress["evals"])
-    summary = {"final_success": success_of(progress["evals"][-1], deployed),
+    deployed = deployed_weights(progress["evals"], best=progress.get("best"))
+    final_success = progress["best"]["success"] if deployed == "best" else success_of(progress["evals"][-1], deployed)
+    summary = {"final_success": final_success,
                "frames": frames, "finished": True,
                "steps_per_second": (frames - start_frames) / max(loop_seconds, 1e-9),
                # the same without the evaluation rounds (whose cost depends on eval_interval and eval_episodes)
@@ -195,7 +207,7 @@ def train(resolved: ResolvedConfig, *, argv: Optional[list[str]] = None) -> dict
                "routed_rl": collector.router.routed_rl, "pending": collector.router.pending_frames,
                "controller_success": progress.get("controller_success"), "q_filter": progress["q_filter"],
                **({"competence": progress["competence"]} if "competence" in progress else {}),
-               "deployed": deployed}
+               "deployed": deployed, **({"best": progress["best"]} if "best" in progress else {})}
     if learner.compiled is not None:
         summary["compile_seconds"] = learner.compiled.compile_seconds  # within steps_per_second's time
     run.write_summary(summary)

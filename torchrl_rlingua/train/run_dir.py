@@ -7,6 +7,7 @@
     <out>/eval.csv           step, success, return, wall_time, p[, success_online][, success_final, success_ever]
     <out>/summary.json       final figures (a finished run)
     <out>/checkpoint/        TorchRL checkpoint (networks, optimisers, buffers, collector, RNG)
+    <out>/best_actor.pt      the best weights so far (``keep_best``; :mod:`.best_weights`)
     <out>/logs/scalars/...   the logger's scalars (CSV logger), learning_curve.png
 
 :func:`load_run` reads one back: its config, evals and summary, and its trained actors.
@@ -153,11 +154,16 @@ class Run:
         return replay_capacity(self.config, self.meta)
 
     @property
+    def best(self) -> Optional[dict]:
+        """``{"step", "weights", "score", "success"}`` of the weights kept as the run's best (``keep_best``), else None."""
+        return best_meta(self.path, self.summary)
+
+    @property
     def deployed(self) -> str:
-        """The weight set the run hands over (``"average"``, ``"live"`` or ``"target"``; :func:`.evaluator.deployed_weights`)."""
+        """The weight set the run hands over (``"average"``, ``"live"``, ``"target"`` or ``"best"``; :func:`.evaluator.deployed_weights`)."""
         from .evaluator import deployed_weights
 
-        return deployed_weights(self.evals)
+        return deployed_weights(self.evals, best=self.best)
 
     def make_env(self, seed: Optional[int] = None, **kwargs):
         from .builders import make_env
@@ -166,11 +172,13 @@ class Run:
 
     def load_actor(self, env=None) -> tuple:
         """``(actor, weights)``: a CPU actor module and its weight sets from the last checkpoint,
-        ``{"live", "target"[, "average"]: TensorDict}`` on the CPU (apply one with ``weights[k].to_module(actor)``)."""
+        ``{"live", "target"[, "average"][, "best"]: TensorDict}`` on the CPU (apply one with
+        ``weights[k].to_module(actor)``; ``best``: ``best_actor.pt``, :attr:`best`)."""
         from tensordict import TensorDict
         from torchrl.checkpoint import Checkpoint
 
         from ..averaging import WeightAverage
+        from .best_weights import load_best_weights
         from .builders import make_loss, make_networks
 
         env = env or self.make_env()
@@ -185,7 +193,18 @@ class Run:
         weights = {"live": loss.actor_network_params.data, "target": loss.target_actor_network_params.data}
         if "actor_average" in components:
             weights["average"] = components["actor_average"].average.data
+        best, _ = load_best_weights(self.path)
+        if best is not None:
+            weights["best"] = best
         return nets.acting_actor, {name: w.to("cpu") for name, w in weights.items()}
+
+
+def best_meta(path: Path, summary: Optional[dict]) -> Optional[dict]:
+    """The ``best`` entry of a run folder's summary.json, else of its progress.json (a stopped run), else None."""
+    if summary is not None:
+        return summary.get("best")
+    progress = Path(path) / "progress.json"
+    return read_run_json(progress).get("best") if progress.exists() else None
 
 
 class RunFolderError(ConfigError):
