@@ -1,4 +1,6 @@
 """The best weights a run keeps (``keep_best``) and when it hands them over."""
+import json
+
 import pytest
 import torch
 from tensordict import TensorDict
@@ -44,7 +46,7 @@ def test_saved_with_its_meta_and_restored_only_when_the_meta_matches(tmp_path):
     params, meta = load_best_weights(tmp_path)
     assert meta == best.meta and torch.equal(params["module", "0", "weight"], weights["module", "0", "weight"])
     again = BestWeights(window=1)
-    assert again.load(tmp_path, dict(best.meta)) and torch.equal(again.params["module", "0", "weight"],
+    assert again.load(tmp_path, json.loads(json.dumps(best.meta))) and torch.equal(again.params["module", "0", "weight"],
                                                                    weights["module", "0", "weight"])
     # progress.json naming other weights than the file holds (a crash between the two writes): nothing kept.
     stale = BestWeights(window=1)
@@ -84,7 +86,9 @@ def test_a_run_keeps_its_best_weights_across_a_resume_and_eval_plays_them(tmp_pa
     _, at_400 = run.load_actor()
     kept = at_400["best"]
     assert all(torch.equal(kept[k], at_400[run.best["weights"]][k]) for k in kept.keys(True, True))
+    capsys.readouterr()
     load_script().main(args + ["--resume"])
+    assert "does not hold the weights" not in capsys.readouterr().out  # restored from best_actor.pt
     run = load_run(tmp_path)
     evals = run.evals
     # The kept point is the latest eval whose window's mean is the highest of the run.
