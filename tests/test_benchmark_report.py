@@ -240,3 +240,25 @@ def test_held_out_failures_of_the_handed_over_weights_and_the_controller_are_tab
     failures = [line for line in text.splitlines() if line.startswith("| e/rlingua-s0 | ")][1:]
     assert failures == ["| e/rlingua-s0 | live | 80 of 200 | off_table/object 0.10 | object-target 0.120 |",
                         "| e/rlingua-s0 | controller | 130 of 200 | off_table/object 0.45 | object-target 0.120 |"]
+
+
+def test_a_run_handing_over_its_kept_weights_reports_them(tmp_path):
+    import csv
+    import json
+
+    write_experiment(tmp_path, "e", methods=["rlingua"], seeds=[0])
+    # The live actor's five evals to step 500 beat every final set's last five: the kept copy is handed over.
+    run = write_run(tmp_path, "PandaReach", "e", "rlingua-s0", [0.1, 0.2, 0.3, 0.3, 0.3, 0.2, 0.2, 0.2, 0.2, 0.2],
+                    live=[0.5, 0.9, 0.9, 0.9, 0.8, 0.1, 0.1, 0.1, 0.1, 0.1])
+    summary = json.loads((run / "summary.json").read_text())
+    kept = {"step": 500, "weights": "live", "score": 0.8, "success": 0.8}
+    (run / "summary.json").write_text(json.dumps({**summary, "best": kept}))
+    played = {name: {"success": s, "episodes": 200, "failures": {"episodes": 200, "failed": 0, "diagnostics": {}}}
+              for name, s in (("live", 0.15), ("average", 0.25), ("best", 0.85))}
+    (run / "heldout.json").write_text(json.dumps({"step": 1000, "deployed": "best", "heldout": played}))
+    write_report(tmp_path, figures=False)
+    row = next(csv.DictReader(open(tmp_path / "benchmarks" / "results" / "summary.csv")))
+    assert row["actor"] == "best" and float(row["heldout_success"]) == 0.85 and float(row["final_success"]) == 0.8
+    assert float(row["heldout_live_success"]) == 0.15
+    text = (tmp_path / "benchmarks" / "results" / "PandaReach" / "e.md").read_text()
+    assert "| e/rlingua-s0 | 1000 | 0.150 | – | 0.250 | 0.850 (live at 500) | – | 200 |" in text.splitlines()

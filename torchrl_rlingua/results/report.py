@@ -279,6 +279,12 @@ def window_rows(task: str, series: list[Series], windows) -> list[str]:
     return rows
 
 
+def heldout_sets(records: list[RunRecord]) -> tuple[str, ...]:
+    """The weight sets of the held-out table: ``best`` only where a run kept best weights (``keep_best``)."""
+    kept = any("best" in r.heldout.get("heldout", {}) for r in records if r.heldout)
+    return ("live", "target", "average", "best") if kept else ("live", "target", "average")
+
+
 def heldout_rows(records: list[RunRecord]) -> list[str]:
     rows = []
     for r in records:
@@ -287,7 +293,9 @@ def heldout_rows(records: list[RunRecord]) -> list[str]:
         entries = [*r.heldout.get("earlier", []), {"step": r.heldout.get("step"), "heldout": r.heldout["heldout"]}]
         for entry in entries:
             sets = entry["heldout"]
-            cells = [f"{sets[k]['success']:.3f}" if k in sets else "–" for k in ("live", "target", "average")]
+            cells = [f"{sets[k]['success']:.3f}" if k in sets else "–" for k in heldout_sets(records)]
+            if "best" in sets and r.best:
+                cells[-1] += f" ({r.best['weights']} at {r.best['step']})"
             controller = r.heldout.get("controller")
             cells.append(f"{controller['success']:.3f}" if controller else "–")
             episodes = max(v.get("episodes", 0) for v in sets.values())
@@ -346,8 +354,9 @@ def markdown(title: str, exps: list[Experiment], task: str, series: list[Series]
         sources = sorted({r.heldout.get("source", "rlingua eval") for r in records if r.heldout})
         text += ["Held-out success of the checkpointed weights (`rlingua eval RUN --episodes 200`: eval rounds "
                  "1000, 1001, ... of the run's seed, 50 episodes each, which no training-time eval uses):", "",
-                 "| run | step | live | TD3 target | averaged | controller alone | episodes |",
-                 "|---|---|---|---|---|---|---|", *held, "",
+                 "| run | step | live | TD3 target | averaged | " + ("best kept | " if "best" in heldout_sets(records) else "")
+                 + "controller alone | episodes |",
+                 "|---|---|---|---|---|" + ("---|" if "best" in heldout_sets(records) else "") + "---|---|", *held, "",
                  "Source: " + "; ".join(sources), ""]
     failures = failure_rows(records)
     if failures:
